@@ -1,0 +1,54 @@
+"""Computed torque (inverse dynamics) control in joint space."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .base import Controller, ControllerError, Reference, RobotModel, compact_gain, gain_matrix, gain_times, model_evaluator
+
+__all__ = ["ComputedTorque"]
+
+_CORIOLIS = ("actual", "desired", "none")
+
+
+class ComputedTorque(Controller):
+    """tau = M(q) (qdd_d + Kv edot + Kp e) + C(q, qd) v + G(q), with e = q_d - q, edot = qd_d - qd.
+
+    ``coriolis`` chooses v:
+
+    - "actual" (seed 000): v = qd. With an exact model the closed loop is exactly
+      edd + Kv edot + Kp e = 0, whatever the configuration.
+    - "desired" (seed 001 eq. 5, MLS's form M qdd_d + C qd_d + N + M(-Kv edot - Kp e) with
+      MLS's e = q - q_d): v = qd_d. The error dynamics keep a term M^-1 C(q, qd) edot, small
+      near the trajectory; still stable for reasonable gains, but not exactly linear.
+    - "none" (seed 002 eq. 6): no Coriolis/centrifugal term; the error dynamics keep
+      -M^-1 C(q, qd) qd, a disturbance that grows with the square of the joint speed.
+
+    Kp [1/s^2], Kv [1/s]: scalars, vectors of n or n x n symmetric positive definite
+    matrices. Critically damped per joint with Kv = 2 sqrt(Kp). Output: joint torques [N m].
+    """
+
+    output = "torque"
+    space = "joint"
+
+    def __init__(self, robot: RobotModel, Kp: float | Sequence[float] | np.ndarray,
+                 Kv: float | Sequence[float] | np.ndarray, coriolis: str = "actual"):
+        super().__init__(robot)
+        if coriolis not in _CORIOLIS:
+            raise ControllerError(f"coriolis: expected one of {', '.join(_CORIOLIS)}, got {coriolis!r}")
+        self.Kp = gain_matrix(Kp, self.n, "Kp")
+        self.Kv = gain_matrix(Kv, self.n, "Kv")
+        self.coriolis = coriolis
+        self._kp, self._kv = compact_gain(self.Kp), compact_gain(self.Kv)
+        self._terms = model_evaluator(robot, ("M", "G") if coriolis == "none" else ("M", "C", "G"))
+
+    def command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:
+        d = self._joint(ref)
+        a = d.qdd + gain_times(self._kv, d.qd - qd) + gain_times(self._kp, d.q - q)
+        if self.coriolis == "none":
+            M, G = self._terms(q, qd)
+            return M @ a + G
+        M, C, G = self._terms(q, qd)
+        return M @ a + C @ (qd if self.coriolis == "actual" else d.qd) + G

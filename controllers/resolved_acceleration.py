@@ -1,0 +1,82 @@
+"""Resolved acceleration control: a task-space PD law mapped through the inverse dynamics."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .base import (Controller, ControllerError, Reference, RobotModel, compact_gain, default_task_rows,
+                   gain_matrix, gain_times, model_evaluator)
+from .linalg import damped_pinv
+from .se3 import so3_log
+
+__all__ = ["ResolvedAcceleration"]
+
+
+class ResolvedAcceleration(Controller):
+    """tau = M J^+ (xdd_d + Kv edot + Kp e - Jdot qd) + C qd + G  (seed 000, Luh-Walker-Paul).
+
+    e = x_d - x: on the position rows p_d - p [m], on the orientation rows the rotation
+    vector log(R_d R^T) [rad] (SO(3), base axes); edot = V_d - J qd with V_d the desired
+    [pdot; w]. ``rows`` picks the controlled rows of [x y z wx wy wz] (default
+    :func:`controllers.base.default_task_rows`: the full pose for 6+ joints, (0, 1) for a
+    planar arm). With an exact model and J of full row rank the position rows obey
+    edd + Kv edot + Kp e = 0 exactly, so a set-point move goes along a straight line.
+
+    J^+ is the damped pseudo-inverse of :func:`controllers.linalg.damped_pinv` (no damping
+    while the smallest singular value is above ``epsilon``), so torques stay bounded near
+    singularities. When the arm has more joints than task rows, the self-motion is damped
+    by adding (I - J^+ J)(-null_damping qd) to the joint acceleration [1/s], which keeps the
+    joint motion bounded while leaving the task untouched.
+
+    Kp [1/s^2], Kv [1/s]: scalar, vector of len(rows) or square symmetric positive definite.
+    Output: joint torques [N m].
+    """
+
+    output = "torque"
+    space = "task"
+
+    def __init__(self, robot: RobotModel, Kp: float | Sequence[float] | np.ndarray,
+                 Kv: float | Sequence[float] | np.ndarray, rows: Sequence[int] | None = None,
+                 null_damping: float = 10.0, epsilon: float = 0.05, max_damping: float = 0.05):
+        super().__init__(robot)
+        self.rows = tuple(default_task_rows(robot) if rows is None else rows)
+        if not self.rows or len(set(self.rows)) != len(self.rows) or any(r not in range(6) for r in self.rows):
+            raise ControllerError(f"rows: expected distinct indices in 0..5, got {self.rows}")
+        m = len(self.rows)
+        self.Kp = gain_matrix(Kp, m, "Kp")
+        self.Kv = gain_matrix(Kv, m, "Kv")
+        if not null_damping >= 0.0:
+            raise ControllerError(f"null_damping: expected >= 0, got {null_damping}")
+        self.null_damping = float(null_damping)
+        self.epsilon, self.max_damping = float(epsilon), float(max_damping)
+        self._kp, self._kv = compact_gain(self.Kp), compact_gain(self.Kv)
+        self._rows = np.array(self.rows)
+        self._all_rows = self.rows == (0, 1, 2, 3, 4, 5)
+        self._orientation = any(r >= 3 for r in self.rows)
+        self._redundant = self.n > m
+        self._terms = model_evaluator(robot, ("M", "C", "G", "J", "Jdot", "fk"))
+
+    def command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:
+        d = self._task(ref)
+        M, C, G, J, Jd, g = self._terms(q, qd)
+        e = np.empty(6)
+        e[:3] = d.pose[:3, 3] - g[:3, 3]
+        if self._orientation:
+            e[3:] = so3_log(d.pose[:3, :3] @ g[:3, :3].T)
+        else:
+            e[3:] = 0.0
+        a = d.accel - Jd @ qd
+        if not self._all_rows:
+            r = self._rows
+            J, a, e, v_d = J[r], a[r], e[r], d.twist[r]
+        else:
+            v_d = d.twist
+        a += gain_times(self._kv, v_d - J @ qd) + gain_times(self._kp, e)
+        Jp, _ = damped_pinv(J, self.epsilon, self.max_damping)
+        qdd = Jp @ a
+        if self._redundant and self.null_damping > 0.0:
+            z = -self.null_damping * qd
+            qdd += z - Jp @ (J @ z)
+        return M @ qdd + C @ qd + G

@@ -1,0 +1,53 @@
+"""robot-dyngen: DH or URDF -> SymPy derivation -> compiled CasADi C and NumPy dynamics.
+
+    import generator
+    robot = generator.load("panda")          # or a path; base=, tip=, out= optional
+    robot.M(q); robot.C(q, qd); robot.G(q); robot.J(q); robot.Jdot(q, qd); robot.fk(q)
+
+Stages (each a function of the previous stage's immutable result):
+    robots.read -> derive.kinematics -> derive.dynamics -> casadi_functions.build_functions
+    -> emit.write_build -> model.Model;  check.run checks a build.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .errors import BuildError, DescriptionError, GeneratorError, UnknownRobotError
+
+__version__ = "0.1.0"
+__all__ = ["load", "generate", "read", "available", "GeneratorError", "DescriptionError",
+           "UnknownRobotError", "BuildError", "__version__"]
+
+
+def read(robot: str | Path, base: str | None = None, tip: str | None = None):
+    """The validated chain description of ``robot`` (a name in robots/ or a path)."""
+    from .robots import read as _read
+    return _read(robot, base, tip)
+
+
+def available() -> list[str]:
+    """Names of the robots shipped in robots/."""
+    from .robots import available as _available
+    return _available()
+
+
+def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
+             out: str | Path | None = None, force: bool = False, verbose: bool = True):
+    """Generate (or reuse) the build of ``robot``; returns a BuildResult (folder, manifest)."""
+    from .build import generate as _generate
+    return _generate(robot, base=base, tip=tip, out=out, force=force, verbose=verbose)
+
+
+def load(robot: str | Path, base: str | None = None, tip: str | None = None,
+         out: str | Path | None = None, verbose: bool = True):
+    """Generate or reuse the build of ``robot`` and return its compiled :class:`Model`.
+
+    robot: a name in robots/ (see ``available()``) or a path to a .yaml or .urdf file.
+    base, tip: URDF link names overriding the description's choice.
+    out: the folder that holds builds (default generated/, or $ROBOTGEN_GENERATED_DIR).
+    """
+    from .build import generate as _generate
+    from .model import Model
+    result = _generate(robot, base=base, tip=tip, out=out, verbose=verbose)
+    return Model(result.folder)

@@ -1,0 +1,127 @@
+"""The pipeline in one call: description -> derivation -> emitted, compiled build folder.
+
+A build is reused when its manifest's key (description hash, generator source hash, tool
+versions, format) equals the current one; otherwise it is rebuilt. Builds of the same robot are
+serialized with a lock file, and each is written to a temporary folder first (see emit.py).
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import json
+import os
+import sys
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+from . import robots
+from .description import Chain
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+def generated_dir() -> Path:
+    """The generated/ folder; ROBOTGEN_GENERATED_DIR moves it."""
+    return Path(os.environ.get("ROBOTGEN_GENERATED_DIR", REPO_ROOT / "generated"))
+
+
+def generator_hash() -> str:
+    """Hash of the generator's own sources: a change to the generator rebuilds every robot."""
+    h = hashlib.sha256()
+    pkg = Path(__file__).resolve().parent
+    for path in sorted(list(pkg.glob("*.py")) + list((pkg / "templates").glob("*.j2"))):
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()
+
+
+def build_key(chain: Chain) -> dict[str, Any]:
+    from .emit import FORMAT_VERSION, tool_versions
+    return {"format_version": FORMAT_VERSION, "description_hash": chain.content_hash(),
+            "generator_hash": generator_hash(), "tools": tool_versions()}
+
+
+@dataclass(frozen=True)
+class BuildResult:
+    chain: Chain
+    folder: Path
+    reused: bool
+    manifest: dict[str, Any]
+
+
+class Progress:
+    """Prints '[robot] stage ... (time)' lines to stderr."""
+
+    def __init__(self, robot: str, enabled: bool = True) -> None:
+        self.robot, self.enabled = robot, enabled
+
+    def __call__(self, message: str) -> None:
+        if self.enabled:
+            print(f"[{self.robot}] {message}", file=sys.stderr, flush=True)
+
+
+@contextmanager
+def _lock(folder: Path, robot: str) -> Iterator[None]:
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / f".lock-{robot}", "w") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def read_manifest(folder: Path) -> dict[str, Any] | None:
+    try:
+        return json.loads((folder / "manifest.json").read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def is_up_to_date(manifest: dict[str, Any] | None, key: dict[str, Any]) -> bool:
+    return manifest is not None and all(manifest.get(k) == v for k, v in key.items())
+
+
+def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
+             out: str | Path | None = None, force: bool = False, verbose: bool = True,
+             progress: Callable[[str], Any] | None = None) -> BuildResult:
+    """Generate (or reuse) the build of ``robot`` in ``out``/<robot> (default generated/)."""
+    t0 = time.perf_counter()
+    chain = robots.read(robot, base, tip)
+    say = progress or Progress(chain.name, verbose)
+    root = Path(out) if out is not None else generated_dir()
+    target = root / chain.name
+    timings: dict[str, float] = {"read": time.perf_counter() - t0}
+    key = build_key(chain)
+    with _lock(root, chain.name):
+        manifest = read_manifest(target)
+        if not force and is_up_to_date(manifest, key):
+            say(f"up to date: {target}")
+            return BuildResult(chain, target, True, manifest)  # type: ignore[arg-type]
+        say(f"read: {chain.kind} chain, {chain.n} joints {list(chain.joint_names)} "
+            f"({timings['read']:.2f} s)")
+        from .casadi_functions import build_functions
+        from .derive import dynamics, kinematics
+        from .emit import write_build
+        t = time.perf_counter()
+        kin = kinematics(chain)
+        timings["kinematics"] = time.perf_counter() - t
+        say(f"derive kinematics: fk, J, Jdot ({timings['kinematics']:.2f} s)")
+        t = time.perf_counter()
+        dyn = dynamics(kin)
+        timings["dynamics"] = time.perf_counter() - t
+        say(f"derive dynamics: M, C, G, {len(dyn.program)} intermediate quantities "
+            f"({timings['dynamics']:.2f} s)")
+        t = time.perf_counter()
+        specs = build_functions(dyn)
+        timings["casadi"] = time.perf_counter() - t
+        ops = {k: s.operations for k, s in specs.items() if k in ("M", "C", "G")}
+        say(f"casadi: {len(specs)} functions, operations M {ops['M']}, C {ops['C']}, "
+            f"G {ops['G']} ({timings['casadi']:.2f} s)")
+        write_build(chain, specs, target, key, timings, len(dyn.program), say)
+        say(f"done: {target} ({time.perf_counter() - t0:.2f} s in all)")
+        return BuildResult(chain, target, False, read_manifest(target))  # type: ignore[arg-type]

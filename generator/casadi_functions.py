@@ -1,0 +1,165 @@
+"""Stage 3a: the derivation's SymPy program -> named CasADi Functions.
+
+The translation walks the straight-line program once, mapping each assignment to an SX node,
+so the sharing built into the derivation becomes sharing in the CasADi graph. Only the node
+types the derivation produces are accepted (numbers, +, *, integer and half powers, sin, cos);
+anything else is a bug and fails loudly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import sympy as sp
+
+from .derive import Dynamics
+from .errors import BuildError
+
+ARITHMETIC_OPS = {
+    ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_DIV, ca.OP_NEG, ca.OP_SQ, ca.OP_SQRT, ca.OP_SIN,
+    ca.OP_COS, ca.OP_TWICE, ca.OP_INV, ca.OP_SIGN, ca.OP_FABS, ca.OP_POW, ca.OP_CONSTPOW,
+    ca.OP_TAN, ca.OP_EXP, ca.OP_LOG, ca.OP_FMIN, ca.OP_FMAX,
+}
+
+
+@dataclass(frozen=True)
+class FunctionSpec:
+    """One emitted function: its CasADi object plus what the loader needs to call it."""
+
+    name: str                                      # e.g. "M"
+    function: ca.Function                          # named "<robot>_<name>"
+    inputs: tuple[tuple[str, int], ...]            # (name, length)
+    outputs: tuple[tuple[str, tuple[int, int]], ...]  # (name, (rows, cols))
+    doc: str
+
+    @property
+    def operations(self) -> int:
+        return count_operations(self.function)
+
+
+def count_operations(f: ca.Function) -> int:
+    """Arithmetic operations (add, mul, sin, ...) in an SX Function's algorithm."""
+    return sum(1 for k in range(f.n_instructions()) if f.instruction_id(k) in ARITHMETIC_OPS)
+
+
+def _translate(expr: sp.Basic, env: dict[sp.Symbol, ca.SX]) -> ca.SX:
+    if expr.is_Symbol:
+        return env[expr]
+    if expr.is_Number:
+        return ca.SX(float(expr))
+    args = [_translate(a, env) for a in expr.args]
+    if expr.is_Add:
+        out = args[0]
+        for a in args[1:]:
+            out = out + a
+        return out
+    if expr.is_Mul:
+        out = args[0]
+        for a in args[1:]:
+            out = out * a
+        return out
+    if expr.is_Pow:
+        e = expr.args[1]
+        if e == 2:
+            return args[0] * args[0]
+        if e == -1:
+            return 1 / args[0]
+        if e == sp.Rational(1, 2):
+            return ca.sqrt(args[0])
+        if e.is_Integer:
+            return args[0] ** int(e)
+        raise BuildError(f"unexpected power {expr} in the derivation")
+    if isinstance(expr, sp.sin):
+        return ca.sin(args[0])
+    if isinstance(expr, sp.cos):
+        return ca.cos(args[0])
+    raise BuildError(f"unexpected expression type {type(expr).__name__} in the derivation: {expr}")
+
+
+def _cholesky_solve(A: ca.SX, b: ca.SX) -> ca.SX:
+    """Solve A x = b for symmetric positive definite A by an unrolled Cholesky factorization."""
+    n = A.shape[0]
+    L = [[None] * n for _ in range(n)]
+    for j in range(n):
+        s = A[j, j]
+        for k in range(j):
+            s = s - L[j][k] * L[j][k]
+        L[j][j] = ca.sqrt(s)
+        inv = 1 / L[j][j]
+        for i in range(j + 1, n):
+            s = A[i, j]
+            for k in range(j):
+                s = s - L[i][k] * L[j][k]
+            L[i][j] = s * inv
+    y = [None] * n
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s = s - L[i][k] * y[k]
+        y[i] = s / L[i][i]
+    x = [None] * n
+    for i in reversed(range(n)):
+        s = y[i]
+        for k in range(i + 1, n):
+            s = s - L[k][i] * x[k]
+        x[i] = s / L[i][i]
+    return ca.vertcat(*x)
+
+
+def build_functions(dyn: Dynamics) -> dict[str, FunctionSpec]:
+    """All emitted functions of a robot (numeric parameters only)."""
+    kin = dyn.kinematics
+    chain = kin.chain
+    if dyn.parameters.symbolic:
+        raise BuildError("code is emitted from numeric derivations only")
+    n, robot = chain.n, chain.name
+    q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
+    qdd, tau = ca.SX.sym("qdd", n), ca.SX.sym("tau", n)
+    env: dict[sp.Symbol, ca.SX] = {}
+    for i in range(n):
+        env[kin.q[i]] = q[i]
+        env[kin.qd[i]] = qd[i]
+    for sym, expr in dyn.program.assignments:
+        env[sym] = _translate(expr, env)
+
+    def mat(m: sp.MatrixBase) -> ca.SX:
+        out = ca.SX(m.rows, m.cols)
+        for i in range(m.rows):
+            for j in range(m.cols):
+                out[i, j] = _translate(m[i, j], env)
+        return ca.densify(out)
+
+    M, C, G = mat(dyn.M), mat(dyn.C), mat(dyn.G)
+    J, Jdot, fk = mat(kin.J), mat(kin.Jdot), mat(kin.fk)
+    armature = ca.DM([j.armature for j in chain.joints])
+    viscous = ca.DM([j.viscous for j in chain.joints])
+    coulomb = ca.DM([j.coulomb for j in chain.joints])
+    friction = viscous * qd + coulomb * ca.sign(qd)
+    bias = C @ qd + G
+    tau_id = M @ qdd + armature * qdd + bias + friction
+    qdd_fd = _cholesky_solve(M + ca.diag(armature), tau - bias - friction)
+
+    specs: dict[str, FunctionSpec] = {}
+
+    def add(name: str, ins: list[tuple[str, ca.SX]], outs: list[tuple[str, ca.SX]], doc: str) -> None:
+        f = ca.Function(f"{robot}_{name}", [x for _, x in ins], [ca.densify(y) for _, y in outs],
+                        [nm for nm, _ in ins], [nm for nm, _ in outs])
+        specs[name] = FunctionSpec(name, f, tuple((nm, x.numel()) for nm, x in ins),
+                                   tuple((nm, y.shape) for nm, y in outs), doc)
+
+    add("fk", [("q", q)], [("T", fk)], "4x4 pose of the tip frame in the base frame")
+    add("J", [("q", q)], [("J", J)], "6 x n geometric Jacobian, rows [v; w], base-frame axes")
+    add("Jdot", [("q", q), ("qd", qd)], [("Jdot", Jdot)], "time derivative of J along qd")
+    add("M", [("q", q)], [("M", M)], "joint-space mass matrix [kg m^2]")
+    add("C", [("q", q), ("qd", qd)], [("C", C)], "Coriolis matrix, Christoffel form")
+    add("G", [("q", q)], [("G", G)], "gravity torques dV/dq [N m]")
+    add("bias", [("q", q), ("qd", qd)], [("h", bias)], "C(q, qd) qd + G(q) [N m]")
+    add("inverse_dynamics", [("q", q), ("qd", qd), ("qdd", qdd)], [("tau", tau_id)],
+        "tau = (M + diag(armature)) qdd + C qd + G + friction [N m]")
+    add("forward_dynamics", [("q", q), ("qd", qd), ("tau", tau)], [("qdd", qdd_fd)],
+        "joint accelerations for torques tau (inverse of inverse_dynamics)")
+    add("all", [("q", q), ("qd", qd)],
+        [("M", M), ("C", C), ("G", G), ("J", J), ("Jdot", Jdot), ("T", fk)],
+        "M, C, G, J, Jdot and fk in one call (shared subexpressions computed once)")
+    return specs

@@ -1,0 +1,95 @@
+"""Straight-line programs of SymPy expressions: the derivation's way to stay small.
+
+A naive Lagrangian substitutes every link transform into every energy term and differentiates
+the result: expression trees grow exponentially with the number of joints. Here every
+non-trivial intermediate quantity (an entry of a rotation, a composite inertia, a spatial
+velocity) is bound once to a fresh symbol ``x_k`` and later expressions refer to the symbol.
+Each assignment stays a handful of operations, the whole program grows linearly with the work
+done, and the emitters (CasADi, LaTeX) walk it in order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+import sympy as sp
+
+
+@dataclass(frozen=True)
+class Program:
+    """An ordered, immutable tuple of assignments ``symbol = expression``.
+
+    Every expression refers only to inputs, parameters and earlier symbols.
+    """
+
+    assignments: tuple[tuple[sp.Symbol, sp.Expr], ...] = ()
+
+    def __len__(self) -> int:
+        return len(self.assignments)
+
+    def expand(self, exprs: sp.MatrixBase | sp.Expr, keep: Iterable[sp.Symbol] = ()) -> sp.MatrixBase | sp.Expr:
+        """Substitute the program back into ``exprs`` (for small arms and tests only)."""
+        kept = set(keep)
+        values: dict[sp.Symbol, sp.Expr] = {}
+        for sym, expr in self.assignments:
+            if sym in kept:
+                continue
+            values[sym] = expr.xreplace(values)
+        return exprs.xreplace(values)
+
+    def used_by(self, exprs: Iterable[sp.Expr]) -> "Program":
+        """The sub-program that the given expressions depend on (dead assignments dropped)."""
+        needed: set[sp.Symbol] = set()
+        for e in exprs:
+            needed |= e.free_symbols
+        kept = []
+        for sym, expr in reversed(self.assignments):
+            if sym in needed:
+                kept.append((sym, expr))
+                needed |= expr.free_symbols
+        return Program(tuple(reversed(kept)))
+
+
+class ProgramBuilder:
+    """Appends assignments; used inside one derivation stage, then frozen with :meth:`freeze`."""
+
+    def __init__(self, start: Program | None = None, prefix: str = "x") -> None:
+        self._assignments: list[tuple[sp.Symbol, sp.Expr]] = list(start.assignments if start else ())
+        self._prefix = prefix
+        self._count = len(self._assignments)
+
+    def let(self, expr: sp.Expr, name: str | None = None) -> sp.Expr:
+        """Bind ``expr`` to a fresh symbol unless it is already trivial (number, symbol, -symbol)."""
+        expr = sp.sympify(expr) if not isinstance(expr, sp.Basic) else expr
+        if is_trivial(expr):
+            return expr
+        self._count += 1
+        sym = sp.Symbol(name or f"{self._prefix}{self._count}", real=True)
+        self._assignments.append((sym, expr))
+        return sym
+
+    def let_all(self, exprs: Iterable[sp.Expr]) -> list[sp.Expr]:
+        return [self.let(e) for e in exprs]
+
+    def let_matrix(self, m: sp.MatrixBase) -> sp.Matrix:
+        return sp.Matrix(m.rows, m.cols, self.let_all(list(m)))
+
+    def freeze(self) -> Program:
+        return Program(tuple(self._assignments))
+
+
+def is_trivial(expr: sp.Expr) -> bool:
+    """Numbers, symbols and their negatives need no assignment of their own."""
+    if expr.is_Atom:
+        return True
+    if expr.is_Mul and len(expr.args) == 2 and expr.args[0] == -1 and expr.args[1].is_Atom:
+        return True
+    return False
+
+
+def count_operations(program: Program, outputs: Sequence[sp.Expr]) -> int:
+    """Arithmetic operations of the sub-program that ``outputs`` need (SymPy's count_ops)."""
+    sub = program.used_by(outputs)
+    total = sum(int(sp.count_ops(expr)) for _, expr in sub.assignments)
+    return total + sum(int(sp.count_ops(e)) for e in outputs)
