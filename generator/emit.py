@@ -182,6 +182,7 @@ def manifest_data(chain: Chain, specs: dict[str, FunctionSpec], key: dict[str, A
     return {
         **key,
         "robot": chain.name,
+        "kind": chain.kind,
         "source": str(chain.source),
         "n": chain.n,
         "joint_names": list(chain.joint_names),

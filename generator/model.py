@@ -131,6 +131,17 @@ class Model:
             raise KeyError(f"no function {name!r}; available: {', '.join(self.functions)}")
         return ca.Function.load(str(self.folder / "casadi" / f"{name}.casadi"))
 
+    def latex(self, quantity: str, symbolic: bool = False) -> str:
+        """LaTeX of one derived quantity ("M", "C", "G", "J", "Jdot", "fk", ...) for notebooks.
+
+        symbolic: parameters as symbols (m_1, a_1, I_1zz, ...) instead of numbers.
+        """
+        from .latex import quantity_latex
+        from .robots import read
+        chain = read(self.manifest["source"], self.manifest["base_link"] if self.manifest.get("kind") == "urdf" else None,
+                     self.manifest["tip_link"] if self.manifest.get("kind") == "urdf" else None)
+        return quantity_latex(chain, quantity, symbolic=symbolic)
+
     def operations(self) -> dict[str, int]:
         """Arithmetic operations of each emitted function."""
         return {k: int(v["operations"]) for k, v in self.manifest["functions"].items()}

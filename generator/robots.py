@@ -35,7 +35,7 @@ def resolve(robot: str | Path) -> Path:
     if path.suffix.lower() in (".yaml", ".yml", ".urdf") or os.sep in text:
         if not path.is_file():
             raise UnknownRobotError(f"{text}: no such description file")
-        return path
+        return path.resolve()
     candidate = robots_dir() / f"{text}.yaml"
     if candidate.is_file():
         return candidate
