@@ -1,0 +1,179 @@
+"""Stage 4: the emitted functions against finite differences of independent quantities.
+
+At seeded random states (joint positions within limits, velocities in [-1, 1]) every row
+compares one emitted quantity with a reference computed from the description alone
+(reference.py) or with a structural property, and reports the worst error over all states:
+
+    error = max |value - reference| / max(1, max |reference|)
+
+(absolute for quantities of order one or less, relative for larger ones).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from .description import Chain
+from .finite_diff import DEFAULT_STEP, directional, jacobian, relative_error
+from .reference import ReferenceModel
+
+
+@dataclass(frozen=True)
+class CheckRow:
+    name: str
+    what: str             # against what
+    error: float          # worst over the states
+    tolerance: float
+    detail: str = ""      # e.g. the smallest eigenvalue met
+
+    @property
+    def passed(self) -> bool:
+        return bool(np.isfinite(self.error) and self.error <= self.tolerance)
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    robot: str
+    samples: int
+    seed: int
+    step: float
+    rows: tuple[CheckRow, ...]
+
+    @property
+    def passed(self) -> bool:
+        return all(r.passed for r in self.rows)
+
+    def table(self) -> str:
+        width = max(len(r.name) for r in self.rows)
+        wwhat = max(len(r.what) for r in self.rows)
+        lines = [f"check {self.robot}: {self.samples} random states (seed {self.seed}), "
+                 f"finite-difference step {self.step:g}",
+                 f"{'quantity':<{width}}  {'against':<{wwhat}}  {'worst error':>11}  {'tolerance':>9}  result",
+                 "-" * (width + wwhat + 38)]
+        for r in self.rows:
+            lines.append(f"{r.name:<{width}}  {r.what:<{wwhat}}  {r.error:11.2e}  {r.tolerance:9.0e}  "
+                         f"{'pass' if r.passed else 'FAIL'}{'  (' + r.detail + ')' if r.detail else ''}")
+        failed = sum(not r.passed for r in self.rows)
+        lines.append(f"{len(self.rows) - failed} passed, {failed} failed")
+        return "\n".join(lines)
+
+
+def orientation_rate(fk: Callable[[np.ndarray], np.ndarray], q: np.ndarray, direction: np.ndarray,
+                     step: float) -> np.ndarray:
+    """Angular velocity of the tip (base axes) for joint velocity ``direction``, from fk differences."""
+    R = fk(q)[:3, :3]
+    Rdot = directional(lambda x: fk(x)[:3, :3], q, direction, step)
+    W = Rdot @ R.T
+    return np.array([W[2, 1] - W[1, 2], W[0, 2] - W[2, 0], W[1, 0] - W[0, 1]]) / 2
+
+
+def random_states(chain: Chain, samples: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    rng = np.random.default_rng(seed)
+    lo = np.array([max(j.lower, -np.pi) for j in chain.joints])
+    hi = np.array([min(j.upper, np.pi) for j in chain.joints])
+    for k, j in enumerate(chain.joints):
+        if j.kind == "prismatic" and not np.isfinite(j.lower) and not np.isfinite(j.upper):
+            lo[k], hi[k] = -0.5, 0.5
+    return [(rng.uniform(lo, hi), rng.uniform(-1, 1, chain.n)) for _ in range(samples)]
+
+
+def run(model: Any, chain: Chain, samples: int = 20, seed: int = 0,
+        step: float = DEFAULT_STEP) -> CheckReport:
+    """Check a loaded model (generator.model.Model) against its description ``chain``."""
+    ref = ReferenceModel(chain)
+    n = chain.n
+    states = random_states(chain, samples, seed)
+    worst: dict[str, float] = {}
+
+    def record(key: str, err: float) -> None:
+        worst[key] = max(worst.get(key, 0.0), err if np.isfinite(err) else np.inf)
+
+    npm = model.numpy
+    try:
+        import casadi  # noqa: F401
+        cas = {name: model.casadi(name) for name in ("M", "C", "G", "J", "Jdot", "fk")}
+    except ImportError:
+        cas = None
+    rng = np.random.default_rng(seed + 1)
+    eig_min = np.inf
+    for q, qd in states:
+        M, C, G = model.M(q), model.C(q, qd), model.G(q)
+        J, Jdot, T = model.J(q), model.Jdot(q, qd), model.fk(q)
+        record("fk", relative_error(T, ref.fk(q)))
+        # J: linear rows against differences of the tip position, angular rows against
+        # differences of the tip orientation.
+        Jref = np.zeros((6, n))
+        Jref[:3] = jacobian(lambda x: ref.fk(x)[:3, 3], q, step)
+        for i in range(n):
+            Jref[3:, i] = orientation_rate(ref.fk, q, np.eye(n)[i], step)
+        record("J", relative_error(J, Jref))
+        record("Jdot", relative_error(Jdot, directional(model.J, q, qd, step)))
+        Gref = jacobian(lambda x: np.array(ref.potential_energy(x)), q, step)
+        record("G", relative_error(G, Gref))
+        Mref = ref.mass_matrix_from_energy(q, step)
+        record("M", relative_error(M, Mref))
+        record("M symmetric", float(np.max(np.abs(M - M.T))) / max(1.0, float(np.max(np.abs(M)))))
+        eig_min = min(eig_min, float(np.linalg.eigvalsh((M + M.T) / 2)[0]))
+        record("M positive definite", 0.0 if eig_min > 0 else np.inf)
+        # Euler-Lagrange: d/dt(dT/dqd) - dT/dq = M qdd + C qd  =>  C qd = Mdot qd - dT/dq.
+        Mdot = directional(model.M, q, qd, step)
+        dTdq = jacobian(lambda x: np.array(ref.kinetic_energy(x, qd, step)), q, step)
+        record("C qd", relative_error(C @ qd, Mdot @ qd - dTdq))
+        # Christoffel form: C_kj = sum_i 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k) qd_i.
+        dM = jacobian(model.M, q, step)                          # dM[a, b, i] = dM_ab/dq_i
+        Cref = 0.5 * (np.einsum("kji,i->kj", dM, qd) + np.einsum("kij,i->kj", dM, qd)
+                      - np.einsum("ijk,i->kj", dM, qd))
+        record("C Christoffel", relative_error(C, Cref))
+        S = Mdot - 2 * C
+        record("Mdot - 2C skew", float(np.max(np.abs(S + S.T))) / max(1.0, float(np.max(np.abs(Mdot)))))
+        # Compiled C against the generated NumPy module and the serialized CasADi Functions.
+        err = max(relative_error(M, npm.M(q)), relative_error(C, npm.C(q, qd)),
+                  relative_error(G, npm.G(q)), relative_error(J, npm.J(q)),
+                  relative_error(Jdot, npm.Jdot(q, qd)), relative_error(T, npm.fk(q)))
+        record("C library = NumPy module", err)
+        if cas is not None:
+            err = max(relative_error(M, np.array(cas["M"](q))), relative_error(C, np.array(cas["C"](q, qd))),
+                      relative_error(G, np.array(cas["G"](q)).ravel()), relative_error(J, np.array(cas["J"](q))),
+                      relative_error(Jdot, np.array(cas["Jdot"](q, qd))), relative_error(T, np.array(cas["fk"](q))))
+            record("C library = CasADi Function", err)
+        qdd = rng.uniform(-1, 1, n)
+        tau = model.inverse_dynamics(q, qd, qdd)
+        tau_ref = (M + np.diag(model.armature)) @ qdd + C @ qd + G + model.viscous * qd \
+            + model.coulomb * np.sign(qd)
+        record("inverse dynamics", relative_error(tau, tau_ref))
+        record("forward dynamics", relative_error(model.forward_dynamics(q, qd, tau), qdd))
+
+    spec = [
+        ("fk", "numeric product of link transforms", 1e-12),
+        ("J", "differences of fk (position, orientation)", 1e-9),
+        ("Jdot", "differences of J along qd", 1e-9),
+        ("G", "differences of the potential energy", 1e-9),
+        ("M", "kinetic energy of differenced link poses", 1e-9),
+        ("M symmetric", "|M - M^T|", 1e-12),
+        ("M positive definite", "smallest eigenvalue > 0", 0.0),
+        ("C qd", "Euler-Lagrange: Mdot qd - dT/dq", 1e-8),
+        ("C Christoffel", "Christoffel symbols of differenced M", 1e-9),
+        ("Mdot - 2C skew", "|S + S^T|, S = Mdot - 2C", 1e-9),
+        ("C library = NumPy module", "generated NumPy module", 1e-12),
+        ("C library = CasADi Function", "serialized CasADi Functions", 1e-12),
+        ("inverse dynamics", "(M + armature) qdd + C qd + G + friction", 1e-12),
+        ("forward dynamics", "inverse of inverse dynamics", 1e-9),
+    ]
+    details = {"M positive definite": f"smallest eigenvalue {eig_min:.3g}"}
+    rows = tuple(CheckRow(name, what, worst[name], tol, details.get(name, ""))
+                 for name, what, tol in spec if name in worst)
+    return CheckReport(chain.name, samples, seed, step, rows)
+
+
+def check(robot: str | Path, base: str | None = None, tip: str | None = None,
+          out: str | Path | None = None, samples: int = 20, seed: int = 0,
+          verbose: bool = True) -> CheckReport:
+    """Generate (or reuse) ``robot`` and check it."""
+    from .build import generate
+    from .model import Model
+    result = generate(robot, base=base, tip=tip, out=out, verbose=verbose)
+    return run(Model(result.folder), result.chain, samples=samples, seed=seed)
