@@ -1,0 +1,47 @@
+"""The check step passes on correct models and fails on wrong ones."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import generator
+from generator.check import run
+
+
+class Perturbed:
+    """A loaded model with one quantity deliberately wrong (what the check must catch)."""
+
+    def __init__(self, model, name: str, fn):
+        self._model, self._name, self._fn = model, name, fn
+
+    def __getattr__(self, attr):
+        value = getattr(self._model, attr)
+        if attr == self._name:
+            return lambda *args: self._fn(value(*args), *args)
+        return value
+
+
+@pytest.mark.parametrize("robot", ["planar2", "ur5", "baxter_right"])
+def test_check_passes(robot, models):
+    report = run(models(robot), generator.read(robot), samples=4)
+    assert report.passed, report.table()
+    assert len(report.rows) == 14
+
+
+@pytest.mark.parametrize("name, fn, failing", [
+    ("C", lambda C, q, qd: C + 1e-3 * np.eye(len(q)), {"C qd", "C Christoffel", "Mdot - 2C skew"}),
+    # C^T qd-form: right C qd? no, transposed C breaks the Christoffel form and skew property
+    ("C", lambda C, q, qd: C.T, {"C Christoffel"}),
+    ("G", lambda G, q: 1.001 * G, {"G"}),
+    ("M", lambda M, q: M + 1e-4, {"M"}),
+    ("J", lambda J, q: J[[3, 4, 5, 0, 1, 2]], {"J"}),
+    ("Jdot", lambda Jd, q, qd: 0 * Jd, {"Jdot"}),
+    ("fk", lambda T, q: T @ np.diag([1, 1, 1, 1.0]) + np.pad(np.eye(3), ((0, 1), (0, 1))) * 1e-6, {"fk"}),
+])
+def test_check_catches_wrong_quantities(name, fn, failing, models):
+    robot = "planar2" if name != "J" else "puma560"
+    model = models(robot)
+    report = run(Perturbed(model, name, fn), generator.read(robot), samples=3)
+    failed = {r.name for r in report.rows if not r.passed}
+    assert failing <= failed, report.table()
