@@ -29,11 +29,18 @@ def generated_dir() -> Path:
     return Path(os.environ.get("ROBOTGEN_GENERATED_DIR", REPO_ROOT / "generated"))
 
 
+# Modules that do not shape the build folder's content; editing them rebuilds nothing.
+_NOT_IN_BUILD = {"__init__.py", "build.py", "check.py", "errors.py", "finite_diff.py", "latex.py",
+                 "model.py", "reference.py"}
+
+
 def generator_hash() -> str:
-    """Hash of the generator's own sources: a change to the generator rebuilds every robot."""
+    """Hash of the generator sources that shape a build: changing them rebuilds every robot."""
     h = hashlib.sha256()
     pkg = Path(__file__).resolve().parent
-    for path in sorted(list(pkg.glob("*.py")) + list((pkg / "templates").glob("*.j2"))):
+    sources = [p for p in pkg.glob("*.py") if p.name not in _NOT_IN_BUILD]
+    templates = [p for p in (pkg / "templates").glob("*.j2") if not p.name.endswith(".tex.j2")]
+    for path in sorted(sources + templates):
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()

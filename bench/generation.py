@@ -1,0 +1,81 @@
+"""Generation benchmark (issue 2 targets): for each robot, a fresh `generate` in a subprocess.
+
+Prints per robot: wall time of each stage and in all (including C compilation), peak memory of
+the generating process (max RSS), and arithmetic operations of M, C, G (separately and fused in
+one function), against the targets for a 7-joint arm: whole generate < 60 s, < 2 GB, M + C + G
+<= 10,000 operations. Reference figures from the issue (same machine class): a naive SymPy
+Lagrangian 843 s and ~57,000 operations; SymPyBotics (symbolic parameters) ~22 s, M ~1,400 and
+C ~10,300 operations.
+
+    python bench/generation.py [ROBOT ...]      (default: panda sawyer baxter_left puma560 ur5)
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+CHILD = r"""
+import json, resource, sys, time
+sys.path.insert(0, sys.argv[1])
+import generator
+t = time.perf_counter()
+result = generator.generate(sys.argv[2], out=sys.argv[3], force=True, verbose=False)
+wall = time.perf_counter() - t
+peak_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+kids_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+print(json.dumps({"wall": wall, "peak_mb": max(peak_kb, kids_kb) / 1024,
+                  "timings": result.manifest["timings_s"], "n": result.chain.n,
+                  "ops": {k: v["operations"] for k, v in result.manifest["functions"].items()}}))
+"""
+
+
+def cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def main(argv: list[str] | None = None) -> int:
+    robots = (argv if argv is not None else sys.argv[1:]) or ["panda", "sawyer", "baxter_left", "puma560", "ur5"]
+    print(f"machine: {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}")
+    head = (f"{'robot':<12} {'n':>2} {'derive s':>8} {'casadi s':>8} {'emit s':>6} {'compile s':>9} "
+            f"{'total s':>7} {'peak MB':>7} {'ops M':>6} {'ops C':>6} {'ops G':>6} {'M+C+G':>6} {'fused':>6}  targets")
+    print(head)
+    print("-" * len(head))
+    ok = True
+    with tempfile.TemporaryDirectory() as out:
+        for robot in robots:
+            proc = subprocess.run([sys.executable, "-c", CHILD, str(ROOT), robot, out],
+                                  capture_output=True, text=True)
+            if proc.returncode != 0:
+                print(f"{robot:<12} FAILED: {proc.stderr.strip().splitlines()[-1]}")
+                ok = False
+                continue
+            r = json.loads(proc.stdout.strip().splitlines()[-1])
+            t, ops = r["timings"], r["ops"]
+            mcg = ops["M"] + ops["C"] + ops["G"]
+            derive = t.get("kinematics", 0) + t.get("dynamics", 0)
+            meets = r["wall"] < 60 and r["peak_mb"] < 2048 and mcg <= 10000
+            ok &= meets or r["n"] < 7
+            print(f"{robot:<12} {r['n']:>2} {derive:8.2f} {t.get('casadi', 0):8.2f} {t.get('emit', 0):6.2f} "
+                  f"{t.get('compile', 0):9.2f} {r['wall']:7.2f} {r['peak_mb']:7.0f} {ops['M']:6d} {ops['C']:6d} "
+                  f"{ops['G']:6d} {mcg:6d} {ops['all']:6d}  {'met' if meets else 'NOT met'}")
+    print("targets (7 joints): total < 60 s, peak < 2048 MB, M+C+G <= 10000 operations; "
+          "SymPyBotics: M ~1400, C ~10300 (symbolic parameters); naive SymPy: ~57000, 843 s")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
