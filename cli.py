@@ -81,7 +81,7 @@ def parser() -> argparse.ArgumentParser:
     c.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     c.set_defaults(func=cmd_check)
     t = sub.add_parser("latex", help="write the derivation as LaTeX (and PDF with pdflatex)")
-    _robot_args(t, "folder to write into (default generated/<robot>/)")
+    _robot_args(t, "folder for builds: writes DIR/<robot>/derivation.tex (default generated/)")
     t.add_argument("--symbolic", action="store_true", help="parameters as symbols, not numbers")
     t.set_defaults(func=cmd_latex)
     ls = sub.add_parser("list", help="list the robots in robots/")
