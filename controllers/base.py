@@ -13,9 +13,11 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from operator import itemgetter
 from typing import Any, ClassVar, Protocol
 
 import numpy as np
+from generator.errors import GeneratorError
 
 from .trajectories.base import JointSample, TaskSample
 
@@ -31,11 +33,13 @@ __all__ = [
     "gain_times",
     "model_evaluator",
     "default_task_rows",
+    "JointTerms",
 ]
 
 
-class ControllerError(Exception):
-    """Base of every error raised by the controllers package."""
+class ControllerError(GeneratorError):
+    """Base of every error raised by the controllers package (a GeneratorError, the project's
+    one exception base, so cli.py reports it like any other: one line, exit status 2)."""
 
 
 class GainError(ControllerError, ValueError):
@@ -160,23 +164,22 @@ def model_evaluator(robot: RobotModel, names: Sequence[str]) -> Callable[[np.nda
     """A function (q, qd) -> the model terms ``names`` (from M, C, G, J, Jdot, fk), in that order.
 
     Uses the fused ``robot.all(q, qd)`` when the model has one (a mapping with those keys,
-    or a tuple in the order M, C, G, J, Jdot, fk), otherwise calls only the terms needed.
+    or a tuple in the order M, C, G, J, Jdot, fk; which one is found by one call at q = 0
+    here, not per tick), otherwise calls only the terms needed.
     """
     unknown = [n for n in names if n not in _TERM_ORDER]
     if unknown:
         raise ControllerError(f"unknown model terms {unknown}; known: {', '.join(_TERM_ORDER)}")
     fused = getattr(robot, "all", None)
     if callable(fused):
-        index = [_TERM_ORDER.index(n) for n in names]
-        keys = tuple(names)
-
-        def evaluate_fused(q: np.ndarray, qd: np.ndarray) -> tuple[Any, ...]:
-            out = fused(q, qd)
-            if isinstance(out, Mapping):
-                return tuple(out[k] for k in keys)
-            return tuple(out[i] for i in index)
-
-        return evaluate_fused
+        zero = np.zeros(int(robot.n))
+        keys = tuple(names) if isinstance(fused(zero, zero), Mapping) else tuple(_TERM_ORDER.index(n) for n in names)
+        if keys == tuple(range(len(_TERM_ORDER))):
+            return lambda q, qd: tuple(fused(q, qd))
+        pick = itemgetter(*keys)
+        if len(keys) == 1:
+            return lambda q, qd: (pick(fused(q, qd)),)
+        return lambda q, qd: pick(fused(q, qd))
 
     calls = []
     for n in names:
@@ -203,3 +206,34 @@ def default_task_rows(robot: RobotModel) -> tuple[int, ...]:
     J = np.asarray(robot.J(q))
     rows = tuple(i for i in range(3) if float(np.max(np.abs(J[i]))) > 1e-9)
     return rows[:n]
+
+
+class JointTerms:
+    """The joint-level terms a model may declare besides M, C, G: motor armature [kg m^2]
+    (adds diag(armature) to M) and friction viscous * qd + coulomb * sign(qd) [N m].
+
+    The generated inverse and forward dynamics include them (DESIGN.md: tau = M qdd + C qd
+    + G + friction and armature), so model-based torque controllers add them too.
+    ``active`` is False when the model declares none, and then :meth:`torque` is not needed.
+    """
+
+    def __init__(self, robot: RobotModel):
+        n = int(robot.n)
+
+        def vector(name: str) -> np.ndarray | None:
+            v = np.asarray(getattr(robot, name, np.zeros(n)), dtype=float)
+            return v.copy() if v.shape == (n,) and np.any(v != 0.0) else None
+
+        self.armature, self.viscous, self.coulomb = vector("armature"), vector("viscous"), vector("coulomb")
+        self.active = any(v is not None for v in (self.armature, self.viscous, self.coulomb))
+
+    def torque(self, qdd: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """armature * qdd + viscous * qd + coulomb * sign(qd) [N m]."""
+        out = np.zeros_like(qd, dtype=float)
+        if self.armature is not None:
+            out += self.armature * qdd
+        if self.viscous is not None:
+            out += self.viscous * qd
+        if self.coulomb is not None:
+            out += self.coulomb * np.sign(qd)
+        return out

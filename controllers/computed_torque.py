@@ -6,7 +6,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .base import Controller, ControllerError, Reference, RobotModel, compact_gain, gain_matrix, gain_times, model_evaluator
+from .base import (Controller, ControllerError, JointTerms, Reference, RobotModel, compact_gain, gain_matrix, gain_times,
+                   model_evaluator)
 
 __all__ = ["ComputedTorque"]
 
@@ -26,6 +27,10 @@ class ComputedTorque(Controller):
     - "none" (seed 002 eq. 6): no Coriolis/centrifugal term; the error dynamics keep
       -M^-1 C(q, qd) qd, a disturbance that grows with the square of the joint speed.
 
+    When the model declares motor armature or joint friction they belong to its equation
+    of motion, and ``joint_terms`` (default on) adds armature * a + viscous * qd +
+    coulomb * sign(qd) (measured qd), so the cancellation stays exact.
+
     Kp [1/s^2], Kv [1/s]: scalars, vectors of n or n x n symmetric positive definite
     matrices. Critically damped per joint with Kv = 2 sqrt(Kp). Output: joint torques [N m].
     """
@@ -34,7 +39,7 @@ class ComputedTorque(Controller):
     space = "joint"
 
     def __init__(self, robot: RobotModel, Kp: float | Sequence[float] | np.ndarray,
-                 Kv: float | Sequence[float] | np.ndarray, coriolis: str = "actual"):
+                 Kv: float | Sequence[float] | np.ndarray, coriolis: str = "actual", joint_terms: bool = True):
         super().__init__(robot)
         if coriolis not in _CORIOLIS:
             raise ControllerError(f"coriolis: expected one of {', '.join(_CORIOLIS)}, got {coriolis!r}")
@@ -43,12 +48,19 @@ class ComputedTorque(Controller):
         self.coriolis = coriolis
         self._kp, self._kv = compact_gain(self.Kp), compact_gain(self.Kv)
         self._terms = model_evaluator(robot, ("M", "G") if coriolis == "none" else ("M", "C", "G"))
+        self._joint_terms = JointTerms(robot) if joint_terms else None
+        if self._joint_terms is not None and not self._joint_terms.active:
+            self._joint_terms = None
 
     def command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:
         d = self._joint(ref)
         a = d.qdd + gain_times(self._kv, d.qd - qd) + gain_times(self._kp, d.q - q)
         if self.coriolis == "none":
             M, G = self._terms(q, qd)
-            return M @ a + G
-        M, C, G = self._terms(q, qd)
-        return M @ a + C @ (qd if self.coriolis == "actual" else d.qd) + G
+            tau = M @ a + G
+        else:
+            M, C, G = self._terms(q, qd)
+            tau = M @ a + C @ (qd if self.coriolis == "actual" else d.qd) + G
+        if self._joint_terms is not None:
+            tau += self._joint_terms.torque(a, qd)
+        return tau

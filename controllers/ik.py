@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .base import ControllerError, RobotModel, default_task_rows
-from .linalg import damped_pinv
+from .linalg import damped_solve
 from .se3 import pose_error
 from .trajectories.base import TaskTrajectory
 from .trajectories.joint import SampledJointTrajectory
@@ -54,8 +54,7 @@ def solve_ik(robot: RobotModel, target: np.ndarray, q0: Sequence[float], rows: S
             return IKResult(q, err, k, True)
         if k == max_iterations:
             break
-        Jp, _ = damped_pinv(robot.J(q)[r], epsilon, max_damping)
-        dq = Jp @ e
+        dq = damped_solve(robot.J(q)[r], e, epsilon, max_damping)
         step = float(np.max(np.abs(dq)))
         if step > max_step:
             dq *= max_step / step
@@ -64,11 +63,15 @@ def solve_ik(robot: RobotModel, target: np.ndarray, q0: Sequence[float], rows: S
 
 
 def joint_trajectory_from_task(robot: RobotModel, trajectory: TaskTrajectory, q0: Sequence[float], dt: float,
-                               rows: Sequence[int] | None = None, tol: float = 1e-11) -> SampledJointTrajectory:
+                               rows: Sequence[int] | None = None, tol: float = 1e-10,
+                               posture_gain: float = 1.0, accept: float = 1e-7) -> SampledJointTrajectory:
     """A joint trajectory whose tip follows ``trajectory``, sampled every ``dt`` [s].
 
     Each sample is solved by :func:`solve_ik` warm-started from the previous one (the first
-    from q0), so the joint path is continuous; qd and qdd are central differences of the
+    from q0), so the joint path is continuous. For redundant arms the warm start is first
+    moved in the null space of J towards q0 by posture_gain * dt of the way [1/s], once
+    per sample (so the path stays smooth): without it the minimum-norm solutions drift
+    along the self-motion over a long path, into joint limits. qd and qdd are central differences of the
     samples and qdd their second differences (the trajectories rest at both ends). Sample at the control
     period so the controller reads the samples exactly. Raises IKError, naming the time,
     when a sample cannot be reached.
@@ -76,11 +79,19 @@ def joint_trajectory_from_task(robot: RobotModel, trajectory: TaskTrajectory, q0
     if not dt > 0.0:
         raise ControllerError(f"dt: expected > 0, got {dt}")
     steps = int(round(trajectory.duration / dt))
+    r = np.array(default_task_rows(robot) if rows is None else tuple(rows))
+    q_rest = np.array(q0, dtype=float)
     q = np.empty((steps + 1, int(robot.n)))
-    guess = np.array(q0, dtype=float)
+    guess = q_rest.copy()
+    alpha = min(1.0, posture_gain * dt)
+    redundant = len(r) < robot.n and alpha > 0.0
     for k in range(steps + 1):
+        if redundant and k > 0:
+            J = robot.J(guess)[r]
+            z = alpha * (q_rest - guess)
+            guess = guess + z - damped_solve(J, J @ z)
         res = solve_ik(robot, trajectory.sample(k * dt).pose, guess, rows=rows, tol=tol)
-        if not res.converged:
+        if res.error > accept:
             raise IKError(f"inverse kinematics failed at t = {k * dt:.4f} s on {getattr(robot, 'name', 'robot')}: "
                           f"pose error {res.error:.3g} after {res.iterations} iterations (target out of reach "
                           "or at a joint limit?)")

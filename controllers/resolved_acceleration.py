@@ -6,10 +6,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .base import (Controller, ControllerError, Reference, RobotModel, compact_gain, default_task_rows,
+from .base import (Controller, ControllerError, JointTerms, Reference, RobotModel, compact_gain, default_task_rows,
                    gain_matrix, gain_times, model_evaluator)
-from .linalg import damped_pinv
-from .se3 import so3_log
+from .linalg import damped_gram_inverse
+from .se3 import pose_error
 
 __all__ = ["ResolvedAcceleration"]
 
@@ -24,11 +24,16 @@ class ResolvedAcceleration(Controller):
     planar arm). With an exact model and J of full row rank the position rows obey
     edd + Kv edot + Kp e = 0 exactly, so a set-point move goes along a straight line.
 
-    J^+ is the damped pseudo-inverse of :func:`controllers.linalg.damped_pinv` (no damping
-    while the smallest singular value is above ``epsilon``), so torques stay bounded near
-    singularities. When the arm has more joints than task rows, the self-motion is damped
-    by adding (I - J^+ J)(-null_damping qd) to the joint acceleration [1/s], which keeps the
-    joint motion bounded while leaving the task untouched.
+    J^+ = J^T W is the damped pseudo-inverse of :func:`controllers.linalg.damped_gram_inverse`
+    (no damping while the smallest singular value is above ``epsilon``), so torques stay
+    bounded near singularities. When the arm has more joints than task rows, the self-motion is shaped by
+    adding (I - J^+ J)(posture_gain (q_rest - q) - null_damping qd) to the joint
+    acceleration: damping [1/s] stops the self-motion once the task is still, and a posture
+    stiffness [1/s^2] towards q_rest keeps it bounded under disturbances the model does not
+    know (an unmodelled payload otherwise drives an undamped drift along the self-motion).
+    Neither moves the task.
+
+    Declared motor armature and joint friction are added as in ComputedTorque.
 
     Kp [1/s^2], Kv [1/s]: scalar, vector of len(rows) or square symmetric positive definite.
     Output: joint torques [N m].
@@ -39,7 +44,8 @@ class ResolvedAcceleration(Controller):
 
     def __init__(self, robot: RobotModel, Kp: float | Sequence[float] | np.ndarray,
                  Kv: float | Sequence[float] | np.ndarray, rows: Sequence[int] | None = None,
-                 null_damping: float = 10.0, epsilon: float = 0.05, max_damping: float = 0.05):
+                 null_damping: float = 10.0, posture_gain: float = 0.0, q_rest: Sequence[float] | None = None,
+                 epsilon: float = 0.05, max_damping: float = 0.05):
         super().__init__(robot)
         self.rows = tuple(default_task_rows(robot) if rows is None else rows)
         if not self.rows or len(set(self.rows)) != len(self.rows) or any(r not in range(6) for r in self.rows):
@@ -50,23 +56,27 @@ class ResolvedAcceleration(Controller):
         if not null_damping >= 0.0:
             raise ControllerError(f"null_damping: expected >= 0, got {null_damping}")
         self.null_damping = float(null_damping)
+        if not posture_gain >= 0.0:
+            raise ControllerError(f"posture_gain: expected >= 0, got {posture_gain}")
+        if posture_gain > 0.0 and q_rest is None:
+            raise ControllerError("posture_gain > 0 needs q_rest, the posture to pull towards [rad]")
+        self.posture_gain = float(posture_gain)
+        self.q_rest = None if q_rest is None else np.array(q_rest, dtype=float)
+        if self.q_rest is not None and self.q_rest.shape != (self.n,):
+            raise ControllerError(f"q_rest: expected shape ({self.n},), got {self.q_rest.shape}")
         self.epsilon, self.max_damping = float(epsilon), float(max_damping)
         self._kp, self._kv = compact_gain(self.Kp), compact_gain(self.Kv)
         self._rows = np.array(self.rows)
         self._all_rows = self.rows == (0, 1, 2, 3, 4, 5)
-        self._orientation = any(r >= 3 for r in self.rows)
         self._redundant = self.n > m
         self._terms = model_evaluator(robot, ("M", "C", "G", "J", "Jdot", "fk"))
+        joint_terms = JointTerms(robot)
+        self._joint_terms = joint_terms if joint_terms.active else None
 
     def command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:
         d = self._task(ref)
         M, C, G, J, Jd, g = self._terms(q, qd)
-        e = np.empty(6)
-        e[:3] = d.pose[:3, 3] - g[:3, 3]
-        if self._orientation:
-            e[3:] = so3_log(d.pose[:3, :3] @ g[:3, :3].T)
-        else:
-            e[3:] = 0.0
+        e = pose_error(d.pose, g)
         a = d.accel - Jd @ qd
         if not self._all_rows:
             r = self._rows
@@ -74,9 +84,15 @@ class ResolvedAcceleration(Controller):
         else:
             v_d = d.twist
         a += gain_times(self._kv, v_d - J @ qd) + gain_times(self._kp, e)
-        Jp, _ = damped_pinv(J, self.epsilon, self.max_damping)
-        qdd = Jp @ a
-        if self._redundant and self.null_damping > 0.0:
+        W = damped_gram_inverse(J, self.epsilon, self.max_damping)
+        if self._redundant and (self.null_damping > 0.0 or self.posture_gain > 0.0):
             z = -self.null_damping * qd
-            qdd += z - Jp @ (J @ z)
-        return M @ qdd + C @ qd + G
+            if self.posture_gain > 0.0:
+                z += self.posture_gain * (self.q_rest - q)
+            qdd = J.T @ (W @ (a - J @ z)) + z
+        else:
+            qdd = J.T @ (W @ a)
+        tau = M @ qdd + C @ qd + G
+        if self._joint_terms is not None:
+            tau += self._joint_terms.torque(qdd, qd)
+        return tau

@@ -27,6 +27,7 @@ __all__ = [
     "so3_right_jacobian",
     "se3_exp",
     "se3_log",
+    "error_twist",
     "se3_inverse",
     "adjoint",
     "rotation_error",
@@ -70,24 +71,28 @@ def so3_exp(w: np.ndarray) -> np.ndarray:
 def so3_log(R: np.ndarray) -> np.ndarray:
     """Rotation vector w [rad], |w| in [0, pi], with so3_exp(w) = R.
 
-    Accurate near the identity (series) and near pi (axis from the symmetric part of R,
-    sign from the antisymmetric part); at exactly pi either of the two answers is valid.
+    The angle is atan2(|s|, cos) with s the antisymmetric part, accurate at every angle;
+    near pi the axis comes from the symmetric part of R (sign from s); at exactly pi
+    either of the two answers is valid. Scalar arithmetic: this runs every control tick.
     """
-    R = np.asarray(R, dtype=float)
-    cos_theta = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
-    cos_theta = min(1.0, max(-1.0, cos_theta))
-    theta = math.acos(cos_theta)
-    s = vee(R)  # = sin(theta) * axis
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = np.asarray(R, dtype=float).tolist()
+    sx, sy, sz = 0.5 * (r21 - r12), 0.5 * (r02 - r20), 0.5 * (r10 - r01)  # sin(theta) * axis
+    cos_theta = 0.5 * (r00 + r11 + r22 - 1.0)
+    sin_theta = math.sqrt(sx * sx + sy * sy + sz * sz)
+    theta = math.atan2(sin_theta, cos_theta)
     if theta < _SMALL:
-        return (1.0 + theta * theta / 6.0) * s
+        k = 1.0 + theta * theta / 6.0
+        return np.array([k * sx, k * sy, k * sz])
     if theta < math.pi - _NEAR_PI:
-        return (theta / math.sin(theta)) * s
+        k = theta / sin_theta
+        return np.array([k * sx, k * sy, k * sz])
     # Near pi: (R + R^T)/2 - cos(theta) I = (1 - cos(theta)) a a^T.
+    R = np.asarray(R, dtype=float)
     B = 0.5 * (R + R.T) - cos_theta * np.eye(3)
-    k = int(np.argmax(np.diag(B)))
-    axis = B[:, k] / math.sqrt(max(B[k, k], 1e-300))
+    i = int(np.argmax(np.diag(B)))
+    axis = B[:, i] / math.sqrt(max(float(B[i, i]), 1e-300))
     axis /= np.linalg.norm(axis)
-    if float(axis @ s) < 0.0:
+    if axis[0] * sx + axis[1] * sy + axis[2] * sz < 0.0:
         axis = -axis
     return theta * axis
 
@@ -129,22 +134,41 @@ def se3_exp(xi: np.ndarray) -> np.ndarray:
     return g
 
 
-def se3_log(g: np.ndarray) -> np.ndarray:
-    """Twist coordinates xi = [v; w] with se3_exp(xi) = g (|w| <= pi)."""
-    g = np.asarray(g, dtype=float)
-    w = so3_log(g[:3, :3])
-    theta = math.sqrt(float(w @ w))
-    W = hat(w)
+def _v_inverse_times(w: np.ndarray, p: np.ndarray) -> tuple[float, float, float]:
+    """V(w)^-1 p = p - 1/2 w x p + c w x (w x p), the translation part of the SE(3) log."""
+    wx, wy, wz = float(w[0]), float(w[1]), float(w[2])
+    px, py, pz = float(p[0]), float(p[1]), float(p[2])
+    theta = math.sqrt(wx * wx + wy * wy + wz * wz)
     if theta < _SMALL:
         c = 1.0 / 12.0 + theta * theta / 720.0
     else:
         half = 0.5 * theta
-        c = (1.0 - half / math.tan(half)) / (theta * theta)
-    V_inv = np.eye(3) - 0.5 * W + c * (W @ W)
+        c = (1.0 - half * math.cos(half) / math.sin(half)) / (theta * theta)
+    ax, ay, az = wy * pz - wz * py, wz * px - wx * pz, wx * py - wy * px  # w x p
+    bx, by, bz = wy * az - wz * ay, wz * ax - wx * az, wx * ay - wy * ax  # w x (w x p)
+    return px - 0.5 * ax + c * bx, py - 0.5 * ay + c * by, pz - 0.5 * az + c * bz
+
+
+def se3_log(g: np.ndarray) -> np.ndarray:
+    """Twist coordinates xi = [v; w] with se3_exp(xi) = g (|w| <= pi)."""
+    g = np.asarray(g, dtype=float)
+    w = so3_log(g[:3, :3])
     out = np.empty(6)
-    out[:3] = V_inv @ g[:3, 3]
+    out[:3] = _v_inverse_times(w, g[:3, 3])
     out[3:] = w
     return out
+
+
+def error_twist(g: np.ndarray, g_desired: np.ndarray) -> np.ndarray:
+    """MLS's body error twist log(g^-1 g_d)^vee, expressed as a tip-world twist [v; w].
+
+    Equals blockdiag(R, R) se3_log(se3_inverse(g) @ g_desired), computed without the
+    inverse: conjugating by R gives w = log(R_d R^T)^vee and v = V(w)^-1 (p_d - p), both in
+    base axes. A pure rotation error (p_d = p) gives v = 0.
+    """
+    e = pose_error(g_desired, g)
+    e[:3] = _v_inverse_times(e[3:], e[:3])
+    return e
 
 
 def se3_inverse(g: np.ndarray) -> np.ndarray:
@@ -179,12 +203,31 @@ def pose_error(g_desired: np.ndarray, g: np.ndarray) -> np.ndarray:
 
     The form resolved-acceleration control and inverse kinematics feed back: its time
     derivative is approximately the twist error [pdot_d - pdot; w_d - w] (exactly for the
-    position part, to first order in the angle for the orientation part).
+    position part, to first order in the angle for the orientation part). Scalar
+    arithmetic on the two transforms: this runs every control tick.
     """
-    out = np.empty(6)
-    out[:3] = g_desired[:3, 3] - g[:3, 3]
-    out[3:] = so3_log(g_desired[:3, :3] @ g[:3, :3].T)
-    return out
+    (a00, a01, a02, ax), (a10, a11, a12, ay), (a20, a21, a22, az), _ = np.asarray(g_desired, dtype=float).tolist()
+    (b00, b01, b02, bx), (b10, b11, b12, by), (b20, b21, b22, bz), _ = np.asarray(g, dtype=float).tolist()
+    # E = R_d R^T: E_ij = sum_k a_ik b_jk; only the trace and the antisymmetric part are needed.
+    e01 = a00 * b10 + a01 * b11 + a02 * b12
+    e10 = a10 * b00 + a11 * b01 + a12 * b02
+    e02 = a00 * b20 + a01 * b21 + a02 * b22
+    e20 = a20 * b00 + a21 * b01 + a22 * b02
+    e12 = a10 * b20 + a11 * b21 + a12 * b22
+    e21 = a20 * b10 + a21 * b11 + a22 * b12
+    trace = (a00 * b00 + a01 * b01 + a02 * b02) + (a10 * b10 + a11 * b11 + a12 * b12) + (a20 * b20 + a21 * b21 + a22 * b22)
+    sx, sy, sz = 0.5 * (e21 - e12), 0.5 * (e02 - e20), 0.5 * (e10 - e01)
+    cos_theta = 0.5 * (trace - 1.0)
+    sin_theta = math.sqrt(sx * sx + sy * sy + sz * sz)
+    theta = math.atan2(sin_theta, cos_theta)
+    if theta < _SMALL:
+        k = 1.0 + theta * theta / 6.0
+    elif theta < math.pi - _NEAR_PI:
+        k = theta / sin_theta
+    else:
+        w = so3_log(np.asarray(g_desired)[:3, :3] @ np.asarray(g)[:3, :3].T)
+        return np.array([ax - bx, ay - by, az - bz, w[0], w[1], w[2]])
+    return np.array([ax - bx, ay - by, az - bz, k * sx, k * sy, k * sz])
 
 
 def body_to_tip_world(g: np.ndarray, xi_body: np.ndarray) -> np.ndarray:

@@ -7,8 +7,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from .base import Controller, ControllerError, Reference, RobotModel, compact_gain, default_task_rows, gain_matrix, gain_times, model_evaluator
-from .linalg import damped_pinv
-from .se3 import se3_inverse, se3_log
+from .linalg import damped_gram_inverse
+from .se3 import error_twist
 
 __all__ = ["WorkspaceVelocity"]
 
@@ -71,12 +71,7 @@ class WorkspaceVelocity(Controller):
             out = np.zeros(6)
             out[:3] = g_desired[:3, 3] - g[:3, 3]
             return out
-        xi_b = se3_log(se3_inverse(g) @ g_desired)
-        R = g[:3, :3]
-        out = np.empty(6)
-        out[:3] = R @ xi_b[:3]
-        out[3:] = R @ xi_b[3:]
-        return out
+        return error_twist(g, g_desired)
 
     def command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:
         d = self._task(ref)
@@ -92,9 +87,8 @@ class WorkspaceVelocity(Controller):
         if not self._all_rows:
             J, U, xi = J[self._rows], U[self._rows], xi[self._rows]
         U += gain_times(self._kp, xi)
-        Jp, _ = damped_pinv(J, self.epsilon, self.max_damping)
-        qd_cmd = Jp @ U
+        W = damped_gram_inverse(J, self.epsilon, self.max_damping)
         if self.posture_gain > 0.0:
             z = self.posture_gain * (self.q_rest - q)
-            qd_cmd += z - Jp @ (J @ z)
-        return qd_cmd
+            return J.T @ (W @ (U - J @ z)) + z
+        return J.T @ (W @ U)

@@ -6,11 +6,12 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
+from generator.errors import GeneratorError
 
 __all__ = ["JointSample", "TaskSample", "JointTrajectory", "TaskTrajectory", "TrajectoryError"]
 
 
-class TrajectoryError(ValueError):
+class TrajectoryError(GeneratorError, ValueError):
     """A trajectory was given inconsistent or impossible data."""
 
 

@@ -77,7 +77,7 @@ class _Orientation:
         return self.R0 @ so3_exp(s * self.phi), sd * self.axis_world, sdd * self.axis_world
 
 
-def _sample(R: np.ndarray, p: np.ndarray, v: np.ndarray, w: np.ndarray, a: np.ndarray, alpha: np.ndarray) -> TaskSample:
+def _sample(R: np.ndarray, p: np.ndarray, v: np.ndarray, a: np.ndarray, w: np.ndarray, alpha: np.ndarray) -> TaskSample:
     g = np.eye(4)
     g[:3, :3] = R
     g[:3, 3] = p
@@ -143,7 +143,8 @@ class Polygon(TaskTrajectory):
 
     Each edge is traversed rest-to-rest with ``profile`` (the tip stops at every corner, so
     the velocity is continuous); edge durations are proportional to edge lengths and sum
-    to ``duration`` [s]. The orientation is held at ``rotation``.
+    to ``duration`` [s]. The orientation is held at ``rotation``. ``times`` [s]: when
+    the tip is at each vertex (edge k runs from times[k] to times[k + 1]).
     """
 
     def __init__(self, vertices: np.ndarray, rotation: np.ndarray, duration: float = 10.0,
@@ -160,14 +161,14 @@ class Polygon(TaskTrajectory):
         lengths = np.linalg.norm(self._deltas, axis=1)
         if np.any(lengths < 1e-12):
             raise TrajectoryError("vertices: consecutive vertices must differ")
-        self._times = np.concatenate(([0.0], np.cumsum(lengths) / lengths.sum() * self.duration))
+        self.times = np.concatenate(([0.0], np.cumsum(lengths) / lengths.sum() * self.duration))
         self._profile = get_profile(profile)
         self._zero3 = np.zeros(3)
 
     def sample(self, t: float) -> TaskSample:
-        k = int(np.searchsorted(self._times, t, side="right")) - 1
+        k = int(np.searchsorted(self.times, t, side="right")) - 1
         k = min(max(k, 0), len(self._deltas) - 1)
-        t0, t1 = self._times[k], self._times[k + 1]
+        t0, t1 = self.times[k], self.times[k + 1]
         s, sd, sdd = self._profile(t - t0, t1 - t0)
         d = self._deltas[k]
         z = self._zero3
