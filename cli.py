@@ -15,6 +15,20 @@ import sys
 from typing import Sequence
 
 
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError("must be a whole number >= 1")
+    return value
+
+
+def _natural(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError("must be a whole number >= 0")
+    return value
+
+
 def _robot_args(p: argparse.ArgumentParser, out_help: str) -> None:
     p.add_argument("robot", metavar="ROBOT", help="name in robots/ or path to a .yaml/.urdf file")
     p.add_argument("--base", metavar="LINK", help="base link of a URDF chain")
@@ -77,8 +91,8 @@ def parser() -> argparse.ArgumentParser:
     g.set_defaults(func=cmd_generate)
     c = sub.add_parser("check", help="check a robot's generated functions against finite differences")
     _robot_args(c, "folder for builds (default generated/)")
-    c.add_argument("--samples", type=int, default=20, help="random states (default 20)")
-    c.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    c.add_argument("--samples", type=_positive, default=20, help="random states (default 20)")
+    c.add_argument("--seed", type=_natural, default=0, help="random seed (default 0)")
     c.set_defaults(func=cmd_check)
     t = sub.add_parser("latex", help="write the derivation as LaTeX (and PDF with pdflatex)")
     _robot_args(t, "folder for builds: writes DIR/<robot>/derivation.tex (default generated/)")
@@ -102,6 +116,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except GeneratorError as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        print(f"error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

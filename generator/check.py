@@ -71,21 +71,37 @@ def orientation_rate(fk: Callable[[np.ndarray], np.ndarray], q: np.ndarray, dire
     return np.array([W[2, 1] - W[1, 2], W[0, 2] - W[2, 0], W[1, 0] - W[0, 1]]) / 2
 
 
+def sampling_window(lower: float, upper: float, width: float) -> tuple[float, float]:
+    """A finite interval inside [lower, upper] (at most ``width`` wide where a side is open)."""
+    if np.isfinite(lower) and np.isfinite(upper):
+        return lower, upper
+    if np.isfinite(lower):
+        return lower, lower + width
+    if np.isfinite(upper):
+        return upper - width, upper
+    return -width / 2, width / 2
+
+
 def random_states(chain: Chain, samples: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Seeded states: q uniform within the joint limits (2 pi rad or 1 m windows where open)."""
     rng = np.random.default_rng(seed)
-    lo = np.array([max(j.lower, -np.pi) for j in chain.joints])
-    hi = np.array([min(j.upper, np.pi) for j in chain.joints])
-    for k, j in enumerate(chain.joints):
-        if j.kind == "prismatic" and not np.isfinite(j.lower) and not np.isfinite(j.upper):
-            lo[k], hi[k] = -0.5, 0.5
+    windows = [sampling_window(j.lower, j.upper, 2 * np.pi if j.kind == "revolute" else 1.0)
+               for j in chain.joints]
+    lo, hi = np.array([w[0] for w in windows]), np.array([w[1] for w in windows])
     return [(rng.uniform(lo, hi), rng.uniform(-1, 1, chain.n)) for _ in range(samples)]
 
 
 def run(model: Any, chain: Chain, samples: int = 20, seed: int = 0,
         step: float = DEFAULT_STEP) -> CheckReport:
     """Check a loaded model (generator.model.Model) against its description ``chain``."""
+    if samples < 1:
+        raise ValueError("samples must be >= 1")
     ref = ReferenceModel(chain)
     n = chain.n
+    # Armature and friction as the description declares them (not as the model reports them).
+    armature = np.array([j.armature for j in chain.joints])
+    viscous = np.array([j.viscous for j in chain.joints])
+    coulomb = np.array([j.coulomb for j in chain.joints])
     states = random_states(chain, samples, seed)
     worst: dict[str, float] = {}
 
@@ -117,7 +133,7 @@ def run(model: Any, chain: Chain, samples: int = 20, seed: int = 0,
         Mref = ref.mass_matrix_from_energy(q, step)
         record("M", relative_error(M, Mref))
         record("M symmetric", float(np.max(np.abs(M - M.T))) / max(1.0, float(np.max(np.abs(M)))))
-        eig_min = min(eig_min, float(np.linalg.eigvalsh((M + M.T) / 2)[0]))
+        eig_min = min(eig_min, float(np.linalg.eigvalsh((M + M.T) / 2 + np.diag(armature))[0]))
         record("M positive definite", 0.0 if eig_min > 0 else np.inf)
         # Euler-Lagrange: d/dt(dT/dqd) - dT/dq = M qdd + C qd  =>  C qd = Mdot qd - dT/dq.
         Mdot = directional(model.M, q, qd, step)
@@ -142,8 +158,7 @@ def run(model: Any, chain: Chain, samples: int = 20, seed: int = 0,
             record("C library = CasADi Function", err)
         qdd = rng.uniform(-1, 1, n)
         tau = model.inverse_dynamics(q, qd, qdd)
-        tau_ref = (M + np.diag(model.armature)) @ qdd + C @ qd + G + model.viscous * qd \
-            + model.coulomb * np.sign(qd)
+        tau_ref = (M + np.diag(armature)) @ qdd + C @ qd + G + viscous * qd + coulomb * np.sign(qd)
         record("inverse dynamics", relative_error(tau, tau_ref))
         record("forward dynamics", relative_error(model.forward_dynamics(q, qd, tau), qdd))
 
@@ -154,7 +169,7 @@ def run(model: Any, chain: Chain, samples: int = 20, seed: int = 0,
         ("G", "differences of the potential energy", 1e-9),
         ("M", "kinetic energy of differenced link poses", 1e-9),
         ("M symmetric", "|M - M^T|", 1e-12),
-        ("M positive definite", "smallest eigenvalue > 0", 0.0),
+        ("M positive definite", "smallest eigenvalue of M + armature > 0", 0.0),
         ("C qd", "Euler-Lagrange: Mdot qd - dT/dq", 1e-8),
         ("C Christoffel", "Christoffel symbols of differenced M", 1e-9),
         ("Mdot - 2C skew", "|S + S^T|, S = Mdot - 2C", 1e-9),

@@ -123,8 +123,11 @@ def check_robot_name(name: str, source: str | Path | None, field_name: str = "na
     if not isinstance(name, str) or not _IDENTIFIER.match(name):
         raise DescriptionError(
             source, field_name,
-            f"robot name {name!r} is not a valid identifier; use letters, digits and '_', "
+            f"robot name {name!r:.80} is not a valid identifier; use letters, digits and '_', "
             "not starting with a digit (e.g. 'my_arm')")
+    if len(name) > 64:
+        raise DescriptionError(source, field_name, f"robot name is {len(name)} characters long; "
+                               "use at most 64")
     if keyword.iskeyword(name) or name in C_KEYWORDS:
         raise DescriptionError(
             source, field_name,
@@ -136,10 +139,13 @@ def number(value: Any, source: str | Path | None, field_name: str, *, minimum: f
            allow_inf: bool = False) -> float:
     """A finite real number (bools and strings are rejected), optionally >= minimum."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise DescriptionError(source, field_name, f"expected a number, got {value!r}")
-    x = float(value)
+        raise DescriptionError(source, field_name, f"expected a number, got {value!r:.80}")
+    try:
+        x = float(value)
+    except OverflowError:
+        raise DescriptionError(source, field_name, "expected a finite number, got a huge integer") from None
     if math.isnan(x) or (math.isinf(x) and not allow_inf):
-        raise DescriptionError(source, field_name, f"expected a finite number, got {value!r}")
+        raise DescriptionError(source, field_name, f"expected a finite number, got {value!r:.80}")
     if minimum is not None and x < minimum:
         raise DescriptionError(source, field_name, f"must be >= {minimum:g}, got {x:g}")
     return x
@@ -149,7 +155,7 @@ def vector3(value: Any, source: str | Path | None, field_name: str) -> tuple[flo
     """A list of exactly three numbers."""
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise DescriptionError(source, field_name,
-                               f"expected a list of 3 numbers [x, y, z], got {value!r}")
+                               f"expected a list of 3 numbers [x, y, z], got {value!r:.80}")
     return tuple(number(v, source, f"{field_name}[{k}]") for k, v in enumerate(value))  # type: ignore[return-value]
 
 
@@ -157,7 +163,7 @@ def mapping(value: Any, source: str | Path | None, field_name: str,
             allowed: tuple[str, ...]) -> dict[str, Any]:
     """A YAML mapping whose keys are all in ``allowed`` (typos are errors, not ignored)."""
     if not isinstance(value, dict):
-        raise DescriptionError(source, field_name, f"expected a mapping, got {value!r}")
+        raise DescriptionError(source, field_name, f"expected a mapping, got {value!r:.80}")
     unknown = [k for k in value if k not in allowed]
     if unknown:
         raise DescriptionError(source, f"{field_name}.{unknown[0]}" if field_name else str(unknown[0]),
@@ -166,6 +172,26 @@ def mapping(value: Any, source: str | Path | None, field_name: str,
 
 
 INERTIA_CHECKS = ("strict", "semidefinite")
+# Published tables round their inertias (a thin disc written as 0.000833, 0.000833, 0.001667);
+# the triangle inequality is enforced up to this relative rounding allowance.
+TRIANGLE_TOL = 1e-3
+
+
+def inertia_mode(data: dict[str, Any], source: str | Path | None) -> str:
+    """The description's ``inertia_check`` choice (default strict)."""
+    mode = data.get("inertia_check", "strict")
+    if mode not in INERTIA_CHECKS:
+        raise DescriptionError(source, "inertia_check",
+                               f"unknown value {mode!r:.40}; valid: {', '.join(INERTIA_CHECKS)}")
+    return mode
+
+
+def joint_name(value: Any, source: str | Path | None, field_name: str) -> str:
+    """A joint name: a non-empty string of printable characters."""
+    if not isinstance(value, str) or not value or not value.isprintable():
+        raise DescriptionError(source, field_name,
+                               f"expected a joint name (non-empty printable string), got {value!r:.80}")
+    return value
 
 
 def check_inertial(inertial: Inertial, source: str | Path | None, field_name: str,
@@ -196,7 +222,7 @@ def check_inertial(inertial: Inertial, source: str | Path | None, field_name: st
             source, f"{field_name}.inertia",
             f"inertia tensor is not positive definite (principal moments {eig.tolist()}); "
             "give all-zero inertia for a point mass or a positive definite tensor about the COM")
-    if eig[0] + eig[1] < eig[2] * (1 - 1e-9):
+    if eig[0] + eig[1] < eig[2] * (1 - TRIANGLE_TOL):
         raise DescriptionError(
             source, f"{field_name}.inertia",
             f"principal moments {eig.tolist()} violate the triangle inequality "
@@ -218,9 +244,10 @@ def check_chain(chain: Chain) -> Chain:
         seen[joint.name] = i
         if abs(np.linalg.norm(joint.axis) - 1.0) > 1e-9:
             raise DescriptionError(src, f"joints[{i}].axis", "axis must be a unit vector")
-        if joint.lower > joint.upper:
-            raise DescriptionError(src, f"joints[{i}].limits",
-                                   f"lower {joint.lower:g} > upper {joint.upper:g}")
+        if joint.lower > joint.upper or joint.lower == INF or joint.upper == -INF:
+            raise DescriptionError(src, f"joints[{i}].limits" if chain.kind != "urdf" else f"joint[{joint.name}]/limit",
+                                   f"lower {joint.lower:g} and upper {joint.upper:g} do not bound "
+                                   "a range (need lower <= upper, lower < inf, upper > -inf)")
     if len(chain.links) != chain.n:
         raise DescriptionError(src, "links", f"expected {chain.n} link inertials, got {len(chain.links)}")
     return chain

@@ -13,7 +13,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .description import (INERTIA_CHECKS, INF, Chain, Inertial, Joint, check_chain, check_inertial, mapping,
+from .description import (INF, Chain, inertia_mode, joint_name, Inertial, Joint, check_chain, check_inertial, mapping,
                           number, vector3)
 from .errors import DescriptionError
 from .transforms import Step, xyz_rpy_steps
@@ -61,17 +61,14 @@ def read_dh(data: dict[str, Any], src: Path, name: str) -> Chain:
     convention = data.get("convention")
     if convention not in ("standard", "modified"):
         raise DescriptionError(src, "convention",
-                               f"unknown DH convention {convention!r}; valid: standard, modified")
+                               f"unknown DH convention {convention!r:.40}; valid: standard, modified")
     units = data.get("units") or {}
     mapping(units, src, "units", tuple(UNITS))
     for key, unit in units.items():
-        if unit not in UNITS[key]:
+        if not isinstance(unit, str) or unit not in UNITS[key]:
             raise DescriptionError(src, f"units.{key}",
-                                   f"unsupported unit {unit!r}; valid: {', '.join(UNITS[key])} (SI only)")
-    mode = data.get("inertia_check", "strict")
-    if mode not in INERTIA_CHECKS:
-        raise DescriptionError(src, "inertia_check",
-                               f"unknown value {mode!r}; valid: {', '.join(INERTIA_CHECKS)}")
+                                   f"unsupported unit {unit!r:.40}; valid: {', '.join(UNITS[key])} (SI only)")
+    mode = inertia_mode(data, src)
     rows = data.get("joints")
     if not isinstance(rows, list) or not rows:
         raise DescriptionError(src, "joints", "expected a non-empty list of DH rows")
@@ -86,7 +83,7 @@ def read_dh(data: dict[str, Any], src: Path, name: str) -> Chain:
         row = mapping(row, src, f, JOINT_KEYS)
         kind = row.get("type", "revolute")
         if kind not in ("revolute", "prismatic"):
-            raise DescriptionError(src, f"{f}.type", f"unknown joint type {kind!r}; valid: revolute, prismatic")
+            raise DescriptionError(src, f"{f}.type", f"unknown joint type {kind!r:.40}; valid: revolute, prismatic")
         k = i + 1   # DH numbering starts at 1
         a = number(row.get("a", 0.0), src, f"{f}.a")
         alpha = number(row.get("alpha", 0.0), src, f"{f}.alpha")
@@ -123,7 +120,7 @@ def read_dh(data: dict[str, Any], src: Path, name: str) -> Chain:
         limits = mapping(row.get("limits", {}) or {}, src, f"{f}.limits", LIMIT_KEYS)
         friction = mapping(row.get("friction", {}) or {}, src, f"{f}.friction", FRICTION_KEYS)
         joints.append(Joint(
-            name=str(row.get("name", f"q{k}")),
+            name=joint_name(row.get("name", f"q{k}"), src, f"{f}.name"),
             kind=kind,
             origin=origin,
             axis=(0.0, 0.0, 1.0),
@@ -138,7 +135,10 @@ def read_dh(data: dict[str, Any], src: Path, name: str) -> Chain:
         ))
         links.append(read_inertial(row.get("inertial"), src, f"{f}.inertial", mode))
 
-    info = tuple((k, str(data[k])) for k in ("source", "licence", "license") if k in data)
+    info = tuple((k, data[k]) for k in ("source", "licence", "license") if k in data)
+    for key, value in info:
+        if not isinstance(value, str):
+            raise DescriptionError(src, key, "expected a string (free text)")
     chain = Chain(
         name=name, kind=f"dh-{convention}", joints=tuple(joints), links=tuple(links), tool=tool,
         gravity=gravity, base_link="base", tip_link="tip",

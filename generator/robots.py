@@ -3,19 +3,38 @@
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from .description import Chain, check_robot_name, mapping, vector3
+from .description import Chain, check_robot_name, inertia_mode, mapping, vector3
 from .dh import read_dh
 from .errors import DescriptionError, UnknownRobotError
 from .urdf import chain_from_urdf, joint_extras, parse_urdf
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 URDF_TOP_KEYS = ("name", "urdf", "base", "tip", "gravity", "joints", "source", "licence",
-                 "license", "notes")
+                 "license", "notes", "inertia_check")
+
+
+def _link_name(value: Any, path: Path, field: str) -> str | None:
+    if value is None:
+        return None
+    if not isinstance(value, str) or not value.strip():
+        raise DescriptionError(path, field, f"expected a link name (a non-empty string), got {value!r:.80}")
+    return value
+
+
+def _info(data: dict[str, Any], path: Path) -> tuple[tuple[str, str], ...]:
+    out = []
+    for key in ("source", "licence", "license"):
+        if key in data:
+            if not isinstance(data[key], str):
+                raise DescriptionError(path, key, "expected a string (free text)")
+            out.append((key, data[key]))
+    return tuple(out)
 
 
 def robots_dir() -> Path:
@@ -44,13 +63,51 @@ def resolve(robot: str | Path) -> Path:
                             "or give a path to a .yaml or .urdf file")
 
 
+class _DescriptionLoader(yaml.SafeLoader):
+    """safe_load with three changes for robot descriptions.
+
+    Anchors and aliases are refused (an alias bomb cannot expand), duplicate keys are errors
+    (the last one would otherwise win silently), and YAML 1.2 floats such as 1e-3 are numbers
+    (YAML 1.1 reads them as strings).
+    """
+
+    def compose_node(self, parent, index):  # type: ignore[no-untyped-def]
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise yaml.composer.ComposerError(None, None, "YAML aliases (*name) are not allowed "
+                                              "in robot descriptions", event.start_mark)
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node, deep=False):  # type: ignore[no-untyped-def]
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            try:
+                duplicate = key in seen
+            except TypeError:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"a mapping key must be a plain value, got {key!r:.60}",
+                    key_node.start_mark) from None
+            if duplicate:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r:.60}", key_node.start_mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
+_DescriptionLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
+
+
 def load_yaml(path: Path) -> dict[str, Any]:
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise DescriptionError(path, None, f"cannot read file: {exc}") from None
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_DescriptionLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
@@ -65,25 +122,43 @@ def load_yaml(path: Path) -> dict[str, Any]:
 def read(robot: str | Path, base: str | None = None, tip: str | None = None) -> Chain:
     """Read and validate the description of ``robot`` (a name in robots/ or a path).
 
-    base, tip: URDF link names that override the file's choice.
+    base, tip: URDF link names that override the file's choice. Besides the per-field checks,
+    the mass matrix must be non-singular (every joint moves some mass or inertia).
     """
+    from .reference import check_mass_matrix
+    chain = _read(robot, base, tip)
+    check_mass_matrix(chain)
+    return chain
+
+
+def _read(robot: str | Path, base: str | None, tip: str | None) -> Chain:
     path = resolve(robot)
+    base = _link_name(base, path, "--base")
+    tip = _link_name(tip, path, "--tip")
     if path.suffix.lower() == ".urdf":
         name = check_robot_name(path.stem, path, "file name")
         return chain_from_urdf(parse_urdf(path), name, base, tip, source=path)
     data = load_yaml(path)
     name = data.get("name", path.stem)
     check_robot_name(name, path, "name")
+    if name != path.stem:
+        raise DescriptionError(path, "name", f"name {name!r} differs from the file name "
+                               f"{path.stem!r}; the build folder is named after the robot, so "
+                               "they must agree (rename the file or drop 'name')")
     if "urdf" in data:
         mapping(data, path, "", URDF_TOP_KEYS)
-        urdf_path = (path.parent / str(data["urdf"])).resolve()
+        if not isinstance(data["urdf"], str):
+            raise DescriptionError(path, "urdf", "expected a path (string) relative to this file")
+        urdf_path = (path.parent / data["urdf"]).resolve()
         if not urdf_path.is_file():
             raise DescriptionError(path, "urdf", f"file {data['urdf']!r} not found next to the YAML")
         gravity = vector3(data.get("gravity", [0.0, 0.0, -9.81]), path, "gravity")
-        info = tuple((k, str(data[k])) for k in ("source", "licence", "license") if k in data)
-        return chain_from_urdf(parse_urdf(urdf_path), name, base or data.get("base"),
-                               tip or data.get("tip"), gravity, joint_extras(data.get("joints"), path),
-                               source=path, info=info)
+        mode = inertia_mode(data, path)
+        return chain_from_urdf(parse_urdf(urdf_path), name,
+                               base or _link_name(data.get("base"), path, "base"),
+                               tip or _link_name(data.get("tip"), path, "tip"), gravity,
+                               joint_extras(data.get("joints"), path), source=path,
+                               info=_info(data, path), inertia_check=mode)
     if base or tip:
         raise DescriptionError(path, "base/tip", "--base and --tip apply to URDF descriptions only")
     if "convention" not in data:

@@ -64,9 +64,9 @@ def _floats(text: str | None, count: int, src: Path, where: str, default: list[f
     try:
         values = [float(p) for p in parts]
     except ValueError:
-        raise DescriptionError(src, where, f"expected {count} numbers, got {text!r}") from None
+        raise DescriptionError(src, where, f"expected {count} number{'s' if count > 1 else ''}, got {text!r:.80}") from None
     if len(values) != count or not all(math.isfinite(v) for v in values):
-        raise DescriptionError(src, where, f"expected {count} finite numbers, got {text!r}")
+        raise DescriptionError(src, where, f"expected {count} finite number{'s' if count > 1 else ''}, got {text!r:.80}")
     return values
 
 
@@ -146,8 +146,13 @@ def parse_urdf(path: Path) -> UrdfTree:
         dyn = el.find("dynamics")
         lower = _attr(limit, "lower", src, f"{where}/limit", -INF)
         upper = _attr(limit, "upper", src, f"{where}/limit", INF)
+        # Continuous joints have no position limits; a revolute joint without <limit> (or without
+        # lower/upper) is taken as unlimited rather than URDF's literal default of 0..0.
         if jtype == "continuous" or (jtype == "revolute" and limit is None):
             lower, upper = -INF, INF
+        for key, tag in (("velocity", limit), ("effort", limit), ("damping", dyn), ("friction", dyn)):
+            if _attr(tag, key, src, where, 0.0) < 0:
+                raise DescriptionError(src, f"{where}/{tag.tag}@{key}", "must be >= 0")
         joints[name] = UrdfJoint(
             name=name, type=jtype, parent=parent, child=child, origin=xyz_rpy_steps(xyz, rpy),
             axis=tuple(float(v) for v in axis),  # type: ignore[arg-type]
@@ -199,8 +204,7 @@ def _inertial(el: Element | None, src: Path, where: str) -> Inertial:
                        [vals["ixz"], vals["iyz"], vals["izz"]]])
     R = rpy_matrix(rpy)
     tensor = R @ tensor @ R.T
-    inertial = Inertial(mass, tuple(xyz), _pack(tensor))  # type: ignore[arg-type]
-    return check_inertial(inertial, src, f"{where}/inertial")
+    return Inertial(mass, tuple(xyz), _pack(tensor))  # type: ignore[arg-type]
 
 
 def _pack(t: np.ndarray) -> tuple[float, float, float, float, float, float]:
@@ -237,7 +241,8 @@ def leaves_below(tree: UrdfTree, link: str) -> list[str]:
 def chain_from_urdf(tree: UrdfTree, name: str, base: str | None = None, tip: str | None = None,
                     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81),
                     extras: dict[str, dict[str, float]] | None = None,
-                    source: Path | None = None, info: tuple[tuple[str, str], ...] = ()) -> Chain:
+                    source: Path | None = None, info: tuple[tuple[str, str], ...] = (),
+                    inertia_check: str = "strict") -> Chain:
     """Cut the chain from ``base`` to ``tip`` out of the tree; see the module docstring."""
     src = source or tree.source
     base = base or tree.root
@@ -269,6 +274,11 @@ def chain_from_urdf(tree: UrdfTree, name: str, base: str | None = None, tip: str
     unknown = sorted(set(extras) - set(tree.joints))
     if unknown:
         raise DescriptionError(src, f"joints.{unknown[0]}", "not a joint of the URDF")
+    moving_on_path = [j for j in path if tree.joints[j].type in MOVING]
+    off_chain = sorted(set(extras) - set(moving_on_path))
+    if off_chain:
+        raise DescriptionError(src, f"joints.{off_chain[0]}", "armature and friction apply to the "
+                               f"moving joints of the chain only: {', '.join(moving_on_path)}")
 
     joints: list[Joint] = []
     chain_links: list[str] = []         # link moved by each chain joint
@@ -309,7 +319,8 @@ def chain_from_urdf(tree: UrdfTree, name: str, base: str | None = None, tip: str
         while stack:
             cur, T = stack.pop()
             if tree.links[cur].mass > 0 or np.any(tree.links[cur].tensor()):
-                parts.append((T, tree.links[cur]))
+                parts.append((T, check_inertial(tree.links[cur], tree.source,
+                                                f"link[{cur}]/inertial", inertia_check)))
             for jn in tree.children[cur]:
                 if jn in next_chain_joint:
                     continue

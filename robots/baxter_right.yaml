@@ -24,7 +24,9 @@
 #   right_hand_link for the wrist flange. At q = 0 right_gripper is at [0.90897, -1.10398, 0.32098] m in 'base'
 #   (pinocchio; mirror image in y of rethink_dh.yaml left_gripper_at_q0).
 # Limits come from the URDF; cross-checked against rethink_dh.yaml limits_urdf: identical.
-# No armature or friction data are published: none declared.
+# Armature: none published. Friction: the URDF's <dynamics damping="0.7"/> tags (viscous, every arm
+#   joint) are declared by the URDF and enter the generated inverse and forward dynamics; a
+#   `joints:` entry here would override them. M, C, G are the rigid-body terms only.
 name: baxter_right
 urdf: baxter/baxter.urdf
 base: base

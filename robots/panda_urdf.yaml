@@ -24,8 +24,9 @@
 #   (use --tip panda_link8 for the flange frame F of robots/panda.yaml, or --tip panda_hand_tcp for the
 #   TCP 0.1034 m further along z). At q = 0 panda_hand is at [0.088, 0, 0.926] m in panda_link0.
 # Limits come from the URDF (lower/upper identical to qmin/qmax of robots/panda.yaml).
-# Friction: the URDF <dynamics damping="0.003" friction="0.0"/> tags (simulation values) are NOT
-#   declared as joint friction here.
+# Friction: the URDF's <dynamics damping="0.003" friction="0.0"/> tags are joint friction the URDF
+#   declares, so they are the viscous (and Coulomb) friction of the generated inverse and forward
+#   dynamics (M, C, G are the rigid-body terms only). A `joints:` entry here would override them.
 name: panda_urdf
 urdf: panda/panda.urdf
 base: panda_link0

@@ -109,7 +109,7 @@ URDF_CASES = {
     "external_entity": ('<?xml version="1.0"?>\n<!DOCTYPE r [<!ENTITY x SYSTEM "file:///etc/passwd">]>\n'
                         '<robot name="r"><link name="&x;"/></robot>\n', None, "refused unsafe XML"),
     "bad_number": (CHAIN.replace('<mass value="1"/>', '<mass value="heavy"/>', 1), "link[b]/inertial/mass@value",
-                   "expected 1 numbers"),
+                   "expected 1 number"),
     "negative_urdf_mass": (CHAIN.replace('<mass value="1"/>', '<mass value="-1"/>', 1),
                            "link[b]/inertial/mass@value", ">= 0"),
 }
@@ -154,3 +154,87 @@ def test_cli_reports_errors_without_traceback(tmp_path: Path, capsys):
     assert "error:" in captured.err and "arm.yaml" in captured.err and "joints[0].inertial.mass" in captured.err
     assert "Traceback" not in captured.err
     assert not (tmp_path / "gen").exists() or not any((tmp_path / "gen").iterdir())
+
+
+MORE_CASES = {
+    "duplicate_key": ("arm.yaml", "convention: standard\nconvention: modified\njoints:\n  - " + GOOD_ROW + "\n",
+                      None, "duplicate key 'convention'"),
+    "duplicate_key_in_row": ("arm.yaml", dh("{a: 0.5, a: 0.7}"), None, "duplicate key 'a'"),
+    "alias_bomb": ("arm.yaml", "a: &a [1, 1, 1, 1, 1, 1, 1, 1, 1]\nb: &b [*a, *a, *a, *a, *a, *a, *a, *a, *a]\n"
+                   "c: &c [*b, *b, *b, *b, *b, *b, *b, *b, *b]\nsource: [*c, *c, *c, *c, *c, *c, *c, *c, *c]\n"
+                   + dh(GOOD_ROW), None, "aliases"),
+    "huge_integer": ("arm.yaml", dh("{a: " + "9" * 400 + "}"), "joints[0].a", "finite"),
+    "base_not_a_string": ("arm.yaml", "urdf: arm.urdf\nbase: [b]\n", "base", "link name"),
+    "tip_not_a_string": ("arm.yaml", "urdf: arm.urdf\ntip: {a: 1}\n", "tip", "link name"),
+    "empty_tip": ("arm.yaml", "urdf: arm.urdf\ntip: ''\n", "tip", "link name"),
+    "lower_is_inf": ("arm.yaml", dh("{a: 0.5, limits: {lower: .inf, upper: .inf}, inertial: {mass: 1.0, com: [0.1, 0, 0]}}"),
+                     "joints[0].limits", "do not bound"),
+    "massless_end": ("arm.yaml", dh(GOOD_ROW, "{a: 0.3}"), "joints[1] (q2)", "singular"),
+    "name_mismatch": ("arm.yaml", "name: other\n" + dh(GOOD_ROW), "name", "differs from the file name"),
+    "name_too_long": ("a" * 70 + ".yaml", dh(GOOD_ROW), "name", "at most 64"),
+    "joint_name_not_text": ("arm.yaml", dh("{name: [1, 2], a: 0.5, inertial: {mass: 1.0, com: [0.1, 0, 0]}}"),
+                            "joints[0].name", "joint name"),
+    "extras_on_fixed_joint": ("arm.yaml", "urdf: arm_fixed.urdf\njoints: {jf: {armature: 0.1}}\n", "joints.jf",
+                              "moving joints of the chain"),
+    "source_not_text": ("arm.yaml", "source: [a, b]\n" + dh(GOOD_ROW), "source", "string"),
+}
+
+
+@pytest.mark.parametrize("case", list(MORE_CASES))
+def test_more_bad_descriptions(case, tmp_path: Path):
+    filename, text, field, message = MORE_CASES[case]
+    path = tmp_path / filename
+    path.write_text(text)
+    (tmp_path / "arm.urdf").write_text(CHAIN)
+    (tmp_path / "arm_fixed.urdf").write_text(
+        urdf(["b", "l1", "l2"], [("j1", "b", "l1", "revolute"), ("jf", "l1", "l2", "fixed")]))
+    out = tmp_path / "generated"
+    with pytest.raises(DescriptionError) as info:
+        generator.generate(path, out=out, verbose=False)
+    assert path.name in str(info.value), str(info.value)
+    if field:
+        assert info.value.field == field, str(info.value)
+    assert message in str(info.value), str(info.value)
+    assert not out.exists() or not any(out.iterdir())
+
+
+def test_negative_urdf_velocity_limit(tmp_path: Path):
+    path = tmp_path / "arm.urdf"
+    path.write_text(CHAIN.replace('velocity="1"', 'velocity="-1"', 1))
+    with pytest.raises(DescriptionError, match="must be >= 0") as info:
+        generator.read(path)
+    assert info.value.field == "joint[j1]/limit@velocity"
+
+
+def test_scientific_notation_is_a_number(tmp_path: Path):
+    path = tmp_path / "arm.yaml"
+    path.write_text(dh("{a: 5e-1, inertial: {mass: 1e0, com: [1.0e-1, 0, 0], inertia: {ixx: 1e-2, iyy: 1E-2, izz: 1e-2}}}"))
+    chain = generator.read(path)
+    assert chain.links[0].mass == 1.0 and chain.links[0].inertia[0] == 0.01
+    assert chain.joints[0].post[0].value == 0.5
+
+
+def test_rounded_lamina_inertia_is_accepted(tmp_path: Path):
+    """A thin disc written to 4 digits violates I1 + I2 >= I3 by rounding only (0.06 %)."""
+    path = tmp_path / "arm.yaml"
+    path.write_text(dh("{a: 0.5, inertial: {mass: 1.0, com: [0.1, 0, 0], inertia: {ixx: 0.000833, iyy: 0.000833, izz: 0.001667}}}"))
+    assert generator.read(path).links[0].inertia[5] == 0.001667
+
+
+def test_urdf_yaml_can_relax_the_inertia_check(tmp_path: Path):
+    bad = CHAIN.replace('ixx="0.01" iyy="0.01" izz="0.01"', 'ixx="0.01" iyy="0.01" izz="0.03"')
+    (tmp_path / "arm.urdf").write_text(bad)
+    with pytest.raises(DescriptionError, match="triangle"):
+        generator.read(tmp_path / "arm.urdf")
+    path = tmp_path / "arm.yaml"
+    path.write_text("urdf: arm.urdf\ninertia_check: semidefinite\n")
+    assert generator.read(path).n == 2
+
+
+def test_bad_inertia_on_a_link_fixed_to_the_base_is_ignored(tmp_path: Path):
+    text = urdf(["w", "b", "l1"], [("jw", "w", "b", "fixed"), ("j1", "b", "l1", "revolute")])
+    text = text.replace('<link name="w"><inertial><mass value="1"/><inertia ixx="0.01"',
+                        '<link name="w"><inertial><mass value="1"/><inertia ixx="-5"')
+    path = tmp_path / "arm.urdf"
+    path.write_text(text)
+    assert generator.read(path).n == 1
