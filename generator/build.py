@@ -11,6 +11,7 @@ import fcntl
 import hashlib
 import json
 import os
+import re
 import sys
 import time
 from contextlib import contextmanager
@@ -89,8 +90,22 @@ def read_manifest(folder: Path) -> dict[str, Any] | None:
         return None
 
 
-def is_up_to_date(manifest: dict[str, Any] | None, key: dict[str, Any]) -> bool:
-    return manifest is not None and all(manifest.get(k) == v for k, v in key.items())
+def is_up_to_date(folder: Path, manifest: dict[str, Any] | None, key: dict[str, Any]) -> bool:
+    """Same key, and the artifacts are still there (a folder emptied by hand is rebuilt)."""
+    if manifest is None or any(manifest.get(k) != v for k, v in key.items()):
+        return False
+    robot = manifest.get("robot", "")
+    needed = [folder / f"{robot}_numpy.py", folder / "casadi"]
+    needed += [folder / name for name in manifest.get("files", [])]
+    return all(p.exists() for p in needed) and any(folder.glob("*.so"))
+
+
+def folder_name(chain: Chain, base: str | None, tip: str | None) -> str:
+    """generated/<robot>, or generated/<robot>__<base>__<tip> when --base/--tip chose the chain."""
+    if base is None and tip is None:
+        return chain.name
+    clean = lambda s: re.sub(r"[^A-Za-z0-9_]", "_", s)[:40]
+    return f"{chain.name}__{clean(chain.base_link)}__{clean(chain.tip_link)}"
 
 
 def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
@@ -101,12 +116,12 @@ def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
     chain = robots.read(robot, base, tip)
     say = progress or Progress(chain.name, verbose)
     root = Path(out) if out is not None else generated_dir()
-    target = root / chain.name
+    target = root / folder_name(chain, base, tip)
     timings: dict[str, float] = {"read": time.perf_counter() - t0}
     key = build_key(chain)
-    with _lock(root, chain.name):
+    with _lock(root, target.name):
         manifest = read_manifest(target)
-        if not force and is_up_to_date(manifest, key):
+        if not force and is_up_to_date(target, manifest, key):
             say(f"up to date: {target}")
             return BuildResult(chain, target, True, manifest)  # type: ignore[arg-type]
         say(f"read: {chain.kind} chain, {chain.n} joints {list(chain.joint_names)} "

@@ -143,3 +143,21 @@ def test_cli_as_a_script():
     proc = subprocess.run([sys.executable, str(ROOT / "cli.py"), "list"], capture_output=True, text=True,
                           cwd=ROOT, check=True)
     assert "baxter_left" in proc.stdout
+
+
+def test_emptied_build_is_rebuilt(planar_copy: Path, tmp_path: Path):
+    out = tmp_path / "gen"
+    generator.generate(planar_copy, out=out, verbose=False)
+    for lib in (out / "arm2").glob("*.so"):
+        lib.unlink()
+    again = generator.generate(planar_copy, out=out, verbose=False)
+    assert not again.reused and any((out / "arm2").glob("*.so"))
+
+
+def test_base_tip_override_gets_its_own_folder(tmp_path: Path):
+    urdf = ROOT / "robots" / "panda" / "panda.urdf"
+    out = tmp_path / "gen"
+    a = generator.generate(urdf, base="panda_link0", tip="panda_link8", out=out, verbose=False)
+    b = generator.generate(urdf, base="panda_link0", tip="panda_link5", out=out, verbose=False)
+    assert a.folder != b.folder and a.folder.name == "panda__panda_link0__panda_link8"
+    assert generator.generate(urdf, base="panda_link0", tip="panda_link8", out=out, verbose=False).reused
