@@ -3,7 +3,11 @@
 Writes, into a temporary folder that is moved into place only when everything succeeded:
   <robot>.c, <robot>.h        CasADi-generated C (one function per quantity)
   <robot>_wrap.c              plain entry points <robot>_<name>_eval / _batch (jinja2 template)
-  lib<robot>.so               the two compiled with gcc
+  lib<robot>.so               the two compiled with gcc (for C users and the ctypes fallback)
+  <robot>_pyext.c             CPython extension: the fast call path from Python (jinja2 template)
+  _<robot>_<tag>.so           <robot>.c and <robot>_pyext.c compiled against the Python and
+                              NumPy headers; <tag> is unique per build, so a rebuilt module is
+                              never confused with one already loaded in the same process
   <robot>_numpy.py            pure-NumPy module (jinja2 template; needs no CasADi)
   casadi/<name>.casadi        serialized CasADi Functions (for optimal-control users)
   manifest.json               description hash, tool versions, operation counts, call layout
@@ -11,14 +15,17 @@ Writes, into a temporary folder that is moved into place only when everything su
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import platform
 import shutil
 import subprocess
 import sys
+import sysconfig
 import tempfile
 import time
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, Callable
 
@@ -30,12 +37,30 @@ import sympy
 from .casadi_functions import FunctionSpec
 from .description import Chain
 from .errors import BuildError
+from .machine import cpu_fingerprint
 
 FORMAT_VERSION = 1
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 _ENV = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)), autoescape=False,
                           keep_trailing_newline=True, undefined=jinja2.StrictUndefined)
 _ENV.filters["repr"] = repr
+
+
+def _c_string(text: str) -> str:
+    """A C string literal of ``text`` (UTF-8, everything outside printable ASCII escaped)."""
+    out = []
+    for byte in str(text).encode("utf-8"):
+        ch = chr(byte)
+        if ch in '"\\':
+            out.append("\\" + ch)
+        elif 32 <= byte < 127 and ch != "?":
+            out.append(ch)
+        else:
+            out.append(f"\\{byte:03o}")
+    return '"' + "".join(out) + '"'
+
+
+_ENV.filters["cstr"] = _c_string
 
 
 def header(chain: Chain) -> str:
@@ -123,15 +148,41 @@ def render_wrapper(chain: Chain, specs: dict[str, FunctionSpec]) -> str:
 
 
 def compiler() -> str:
-    cc = os.environ.get("CC", "gcc")
+    cc = compiler_name()
     if shutil.which(cc) is None:
         raise BuildError(f"C compiler {cc!r} not found; install gcc (apt-get install gcc) or set CC")
     return cc
 
 
 def cflags() -> list[str]:
-    """Compiler flags; ROBOTGEN_CFLAGS replaces the default -O2."""
-    return os.environ.get("ROBOTGEN_CFLAGS", "-O2").split()
+    """Compiler flags: $ROBOTGEN_CFLAGS, else -O2 plus -march=native where the compiler takes it.
+
+    -march=native (FMA and AVX on x86) makes the larger functions 20-35 % faster than plain -O2
+    (-O3 gains nothing over -O2; bench/run.py --flags measures it). Results differ from -O2 only
+    by rounding (fused multiply-add), about 1e-15 relative; no -ffast-math. The build key holds the
+    CPU fingerprint, so such a build is never reused on another processor (see machine.py).
+    """
+    env = os.environ.get("ROBOTGEN_CFLAGS")
+    if env is not None:
+        return env.split()
+    return ["-O2", *_native_arch(compiler_name())]
+
+
+def compiler_name() -> str:
+    return os.environ.get("CC", "gcc")
+
+
+@lru_cache(maxsize=8)
+def _native_arch(cc: str) -> list[str]:
+    """["-march=native"] if ``cc`` accepts it (probed once per process), else []."""
+    if shutil.which(cc) is None:
+        return []
+    try:
+        proc = subprocess.run([cc, "-march=native", "-x", "c", "-E", "-o", os.devnull, os.devnull],
+                              capture_output=True, timeout=30)
+    except (OSError, subprocess.SubprocessError):
+        return []
+    return ["-march=native"] if proc.returncode == 0 else []
 
 
 def compiler_version() -> str:
@@ -154,16 +205,106 @@ def write_c(chain: Chain, specs: dict[str, FunctionSpec], folder: Path) -> None:
     (folder / f"{robot}_wrap.c").write_text(render_wrapper(chain, specs))
 
 
-def compile_library(robot: str, folder: Path) -> Path:
-    lib = folder / f"lib{robot}.so"
-    cmd = [compiler(), *cflags(), "-fPIC", "-shared", "-o", str(lib), str(folder / f"{robot}.c"),
-           str(folder / f"{robot}_wrap.c"), "-lm"]
+def python_headers() -> tuple[list[str], str | None]:
+    """Include folders for a CPython extension using NumPy, or ([], reason) when missing."""
+    include = sysconfig.get_paths().get("include") or ""
+    if not (Path(include) / "Python.h").exists():
+        return [], (f"Python.h not found in {include!r} (install the Python development headers, "
+                    f"e.g. apt-get install python3-dev)")
+    numpy_include = np.get_include()
+    if not (Path(numpy_include) / "numpy" / "arrayobject.h").exists():
+        return [], f"numpy/arrayobject.h not found in {numpy_include!r}"
+    return [include, numpy_include], None
+
+
+def build_tag(key: dict[str, Any], c_source: str) -> str:
+    """A short hash identifying one build (same key and same C source: same tag)."""
+    h = hashlib.sha256(json.dumps(key, sort_keys=True).encode())
+    h.update(c_source.encode())
+    return h.hexdigest()[:12]
+
+
+def extension_names(robot: str, tag: str) -> tuple[str, str]:
+    """(module name, file name) of the CPython extension of one build."""
+    module = f"_{robot}_{tag}"
+    return module, module + ".so"
+
+
+def render_pyext(chain: Chain, specs: dict[str, FunctionSpec], module: str, tag: str) -> str:
+    funcs = []
+    for spec in specs.values():
+        funcs.append({
+            "name": spec.name, "doc": spec.doc,
+            "inputs": [{"name": nm, "size": sz} for nm, sz in spec.inputs],
+            "outputs": [{"name": nm, "rows": r, "cols": c} for nm, (r, c) in spec.outputs],
+        })
+    fs = [spec.function for spec in specs.values()]
+    scratch = max(sum(r * c for _, (r, c) in spec.outputs if c != 1) for spec in specs.values())
+    return _ENV.get_template("pyext.c.j2").render(
+        header=header(chain), robot=chain.name, n=chain.n, module=module, tag=tag,
+        functions=funcs,
+        max_in=max(len(s.inputs) for s in specs.values()),
+        max_out=max(len(s.outputs) for s in specs.values()),
+        max_arg=max(max(f.sz_arg(), 1) for f in fs), max_res=max(max(f.sz_res(), 1) for f in fs),
+        max_iw=max(f.sz_iw() for f in fs) + 1, max_w=max(f.sz_w() for f in fs) + 1,
+        max_scratch=max(scratch, 1))
+
+
+def _run_all(commands: list[list[str]], what: str) -> None:
+    """Run compiler commands concurrently; raise BuildError with the first failure's output."""
+    procs = []
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
-    except (OSError, subprocess.SubprocessError) as exc:
-        raise BuildError(f"compiling {robot}: {exc}") from None
-    if proc.returncode != 0:
-        raise BuildError(f"compiling {robot} failed ({' '.join(cmd)}):\n{proc.stderr[-4000:]}")
+        for cmd in commands:
+            procs.append((cmd, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                                text=True)))
+    except OSError as exc:
+        for _, p in procs:
+            p.kill()
+        raise BuildError(f"compiling {what}: {exc}") from None
+    failures = []
+    for cmd, p in procs:
+        try:
+            _, err = p.communicate(timeout=1800)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            _, err = p.communicate()
+            failures.append((cmd, "timed out after 1800 s\n" + err))
+            continue
+        if p.returncode != 0:
+            failures.append((cmd, err))
+    if failures:
+        cmd, err = failures[0]
+        raise BuildError(f"compiling {what} failed ({' '.join(cmd)}):\n{err[-4000:]}")
+
+
+def compile_library(robot: str, folder: Path, extension: str | None = None,
+                    python_includes: list[str] | None = None) -> Path:
+    """Compile lib<robot>.so and, when ``extension`` names a file, the CPython extension.
+
+    <robot>.c (the large file) is compiled once to an object shared by both libraries, while the
+    two small wrappers compile beside it on the other core.
+    """
+    cc, flags = compiler(), cflags()
+    lib = folder / f"lib{robot}.so"
+    obj = {name: folder / f"{name}.o" for name in (robot, f"{robot}_wrap", f"{robot}_pyext")}
+    sources = [robot, f"{robot}_wrap"] + ([f"{robot}_pyext"] if extension else [])
+    compiles = []
+    for name in sources:
+        extra = []
+        if name == f"{robot}_pyext":
+            extra = ["-pthread", "-fvisibility=hidden", "-Wall"] + [f"-I{d}" for d in python_includes or []]
+        compiles.append([cc, *flags, "-fPIC", *extra, "-c", "-o", str(obj[name]),
+                         str(folder / f"{name}.c")])
+    _run_all(compiles, robot)
+    # -Bsymbolic: each library calls its own copy of <robot>_M etc., never another build's.
+    links = [[cc, *flags, "-shared", "-Wl,-Bsymbolic", "-o", str(lib), str(obj[robot]),
+              str(obj[f"{robot}_wrap"]), "-lm"]]
+    if extension:
+        links.append([cc, *flags, "-shared", "-pthread", "-Wl,-Bsymbolic", "-o",
+                      str(folder / extension), str(obj[robot]), str(obj[f"{robot}_pyext"]), "-lm"])
+    _run_all(links, robot)
+    for path in obj.values():
+        path.unlink(missing_ok=True)
     return lib
 
 
@@ -172,9 +313,17 @@ def compile_library(robot: str, folder: Path) -> Path:
 
 
 def tool_versions() -> dict[str, str]:
+    """Everything a build depends on besides the description and the generator's sources.
+
+    python_abi and python_headers are here so that a build made without the extension (headers
+    missing) is rebuilt with it once the headers are installed, and never loaded by another ABI;
+    cpu so that code compiled with -march=native is rebuilt on another processor.
+    """
     return {"python": platform.python_version(), "sympy": sympy.__version__,
             "casadi": ca.__version__, "numpy": np.__version__, "jinja2": jinja2.__version__,
-            "cc": compiler_version(), "cflags": " ".join(cflags())}
+            "cc": compiler_version(), "cflags": " ".join(cflags()), "cpu": cpu_fingerprint(),
+            "python_abi": str(sysconfig.get_config_var("SOABI")),
+            "python_headers": "yes" if python_headers()[1] is None else "no"}
 
 
 def manifest_data(chain: Chain, specs: dict[str, FunctionSpec], key: dict[str, Any],
@@ -212,20 +361,32 @@ def write_build(chain: Chain, specs: dict[str, FunctionSpec], target: Path, key:
     say = progress or (lambda msg: None)
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{chain.name}-", dir=target.parent))
+    robot = chain.name
     try:
         t = time.perf_counter()
         write_c(chain, specs, tmp)
-        (tmp / f"{chain.name}_numpy.py").write_text(render_numpy(chain, specs, key["description_hash"]))
+        includes, missing = python_headers()
+        extension: dict[str, str] | None = None
+        if missing is None:
+            tag = build_tag(key, (tmp / f"{robot}.c").read_text())
+            module, filename = extension_names(robot, tag)
+            (tmp / f"{robot}_pyext.c").write_text(render_pyext(chain, specs, module, tag))
+            extension = {"module": module, "file": filename, "tag": tag}
+        else:
+            say(f"emit: no Python extension ({missing}); calls from Python will use ctypes")
+        (tmp / f"{robot}_numpy.py").write_text(render_numpy(chain, specs, key["description_hash"]))
         (tmp / "casadi").mkdir()
         for name, spec in specs.items():
             spec.function.save(str(tmp / "casadi" / f"{name}.casadi"))
         timings["emit"] = time.perf_counter() - t
         say(f"emit: C, NumPy and CasADi files written ({timings['emit']:.2f} s)")
         t = time.perf_counter()
-        compile_library(chain.name, tmp)
+        compile_library(robot, tmp, extension["file"] if extension else None, includes)
         timings["compile"] = time.perf_counter() - t
-        say(f"compile: lib{chain.name}.so with {' '.join(cflags())} ({timings['compile']:.2f} s)")
+        built = f"lib{robot}.so" + (f" and {extension['file']}" if extension else "")
+        say(f"compile: {built} with {' '.join(cflags())} ({timings['compile']:.2f} s)")
         manifest = manifest_data(chain, specs, key, timings, derivation_size)
+        manifest["python_extension"] = extension
         (tmp / "manifest.json").write_text(json.dumps(manifest, indent=2, sort_keys=True))
         os.chmod(tmp, 0o755)
         _swap_into_place(tmp, target)
