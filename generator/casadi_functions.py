@@ -16,6 +16,9 @@ import sympy as sp
 from .derive import Dynamics
 from .errors import BuildError
 
+# Outputs that are vectors (returned with shape (n,)); all others are matrices, even 1 x 1.
+VECTOR_OUTPUTS = frozenset({"G", "h", "tau", "qdd"})
+
 ARITHMETIC_OPS = {
     ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_DIV, ca.OP_NEG, ca.OP_SQ, ca.OP_SQRT, ca.OP_SIN,
     ca.OP_COS, ca.OP_TWICE, ca.OP_INV, ca.OP_SIGN, ca.OP_FABS, ca.OP_POW, ca.OP_CONSTPOW,
@@ -32,6 +35,7 @@ class FunctionSpec:
     inputs: tuple[tuple[str, int], ...]            # (name, length)
     outputs: tuple[tuple[str, tuple[int, int]], ...]  # (name, (rows, cols))
     doc: str
+    vector: tuple[bool, ...] = ()                  # per output: a vector, returned as (rows,)
 
     @property
     def operations(self) -> int:
@@ -146,7 +150,8 @@ def build_functions(dyn: Dynamics) -> dict[str, FunctionSpec]:
         f = ca.Function(f"{robot}_{name}", [x for _, x in ins], [ca.densify(y) for _, y in outs],
                         [nm for nm, _ in ins], [nm for nm, _ in outs])
         specs[name] = FunctionSpec(name, f, tuple((nm, x.numel()) for nm, x in ins),
-                                   tuple((nm, y.shape) for nm, y in outs), doc)
+                                   tuple((nm, y.shape) for nm, y in outs), doc,
+                                   tuple(nm in VECTOR_OUTPUTS for nm, _ in outs))
 
     add("fk", [("q", q)], [("T", fk)], "4x4 pose of the tip frame in the base frame")
     add("J", [("q", q)], [("J", J)], "6 x n geometric Jacobian, rows [v; w], base-frame axes")

@@ -94,7 +94,7 @@ def numpy_body(spec: FunctionSpec) -> list[str]:
         elif op == ca.OP_OUTPUT:
             name, (rows, cols) = outs[o[0]]
             nz = o[1]
-            index = f"{nz}" if cols == 1 else f"{nz % rows}, {nz // rows}"
+            index = f"{nz}" if spec.vector[o[0]] else f"{nz % rows}, {nz // rows}"
             lines.append(f"{name}_[{index}] = w{i[0]}")
         elif op == ca.OP_CONST:
             lines.append(f"w{o[0]} = {float(f.instruction_constant(k))!r}")
@@ -115,7 +115,8 @@ def render_numpy(chain: Chain, specs: dict[str, FunctionSpec], description_hash:
             "name": spec.name, "doc": spec.doc,
             "arg_list": ", ".join(nm for nm, _ in spec.inputs),
             "inputs": [{"name": nm, "size": sz} for nm, sz in spec.inputs],
-            "outputs": [{"name": nm, "shape": repr((r,) if c == 1 else (r, c))} for nm, (r, c) in outs],
+            "outputs": [{"name": nm, "shape": repr((r,) if vec else (r, c))}
+                        for (nm, (r, c)), vec in zip(outs, spec.vector)],
             "body": numpy_body(spec),
             "returns": ", ".join(f"{nm}_" for nm, _ in outs) if len(outs) > 1 else f"{outs[0][0]}_",
         })
@@ -236,10 +237,12 @@ def render_pyext(chain: Chain, specs: dict[str, FunctionSpec], module: str, tag:
         funcs.append({
             "name": spec.name, "doc": spec.doc,
             "inputs": [{"name": nm, "size": sz} for nm, sz in spec.inputs],
-            "outputs": [{"name": nm, "rows": r, "cols": c} for nm, (r, c) in spec.outputs],
+            "outputs": [{"name": nm, "rows": r, "cols": c, "vec": int(vec)}
+                        for (nm, (r, c)), vec in zip(spec.outputs, spec.vector)],
         })
     fs = [spec.function for spec in specs.values()]
-    scratch = max(sum(r * c for _, (r, c) in spec.outputs if c != 1) for spec in specs.values())
+    scratch = max(sum(r * c for (_, (r, c)), vec in zip(spec.outputs, spec.vector) if not vec)
+                  for spec in specs.values())
     return _ENV.get_template("pyext.c.j2").render(
         header=header(chain), robot=chain.name, n=chain.n, module=module, tag=tag,
         functions=funcs,
@@ -346,6 +349,7 @@ def manifest_data(chain: Chain, specs: dict[str, FunctionSpec], key: dict[str, A
         "functions": {
             name: {"inputs": [list(x) for x in spec.inputs],
                    "outputs": [[nm, list(shape)] for nm, shape in spec.outputs],
+                   "vector": list(spec.vector),
                    "operations": spec.operations, "doc": spec.doc}
             for name, spec in specs.items()},
         "derivation_assignments": derivation_size,

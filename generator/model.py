@@ -48,7 +48,7 @@ class CtypesFunction:
         self._batch.restype = ctypes.c_int
         self._in = [np.zeros(sz) for _, sz in self.inputs]
         self._out = [np.zeros(shape, order="F") for _, shape in self.outputs]
-        self._vector = [shape[1] == 1 for _, shape in self.outputs]
+        self._vector = list(spec["vector"])
         self._args = tuple(ctypes.c_void_p(a.ctypes.data) for a in self._in + self._out)
         self._shapes = [(sz,) for _, sz in self.inputs]
 

@@ -158,22 +158,23 @@ class PinocchioOracle:
     def J(self, q) -> np.ndarray:
         J = pin.computeFrameJacobian(self.model, self.data, self.q_pin(q),
                                      self.tip_frame_id, _LWA)
-        return self._to_base(np.array(J))
+        return self._to_base(np.array(J).reshape(6, self.n))   # eigenpy returns (6,) for n = 1
 
     def Jdot(self, q, qd) -> np.ndarray:
         pin.computeJointJacobiansTimeVariation(self.model, self.data, self.q_pin(q), self._v(qd))
         pin.updateFramePlacements(self.model, self.data)
         Jd = pin.getFrameJacobianTimeVariation(self.model, self.data, self.tip_frame_id, _LWA)
-        return self._to_base(np.array(Jd))
+        return self._to_base(np.array(Jd).reshape(6, self.n))
 
     # -- dynamics
     def M(self, q) -> np.ndarray:
-        M = np.array(pin.crba(self.model, self.data, self.q_pin(q)))
+        M = np.array(pin.crba(self.model, self.data, self.q_pin(q))).reshape(self.n, self.n)
         M = np.triu(M) + np.triu(M, 1).T
         return M
 
     def C(self, q, qd) -> np.ndarray:
-        return np.array(pin.computeCoriolisMatrix(self.model, self.data, self.q_pin(q), self._v(qd)))
+        return np.array(pin.computeCoriolisMatrix(self.model, self.data, self.q_pin(q),
+                                                  self._v(qd))).reshape(self.n, self.n)
 
     def G(self, q) -> np.ndarray:
         return np.array(pin.computeGeneralizedGravity(self.model, self.data, self.q_pin(q)))

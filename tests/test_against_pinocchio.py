@@ -18,7 +18,7 @@ from oracle import oracle_from_file
 pin = pytest.importorskip("pinocchio")
 
 ROBOTS = generator.available()
-TEST_ROBOTS = [str(DATA / "prismatic_arm.yaml"), str(DATA / "modified_prismatic.yaml"),
+TEST_ROBOTS = [str(DATA / "prismatic_arm.yaml"), str(DATA / "modified_prismatic.yaml"), str(DATA / "pendulum.yaml"),
                str(DATA / "odd_chain.yaml")]
 TOL = 1e-10
 STATES = 25

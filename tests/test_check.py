@@ -45,3 +45,14 @@ def test_check_catches_wrong_quantities(name, fn, failing, models):
     report = run(Perturbed(model, name, fn), generator.read(robot), samples=3)
     failed = {r.name for r in report.rows if not r.passed}
     assert failing <= failed, report.table()
+
+
+def test_check_passes_on_a_single_joint_robot(models):
+    from conftest import DATA
+    path = DATA / "pendulum.yaml"
+    model = models(str(path))
+    assert model.M([0.3]).shape == (1, 1) and model.J([0.3]).shape == (6, 1)
+    assert model.G([0.3]).shape == (1,) and model.numpy.M([0.3]).shape == (1, 1)
+    assert model.M.batch([[0.3], [0.4]]).shape == (2, 1, 1)
+    report = run(model, generator.read(path), samples=4)
+    assert report.passed, report.table()
