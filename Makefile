@@ -32,7 +32,9 @@ test: setup
 	$(PY) -m pytest -q
 
 bench: setup
+	$(PY) -m pip install --quiet -e '.[test,bench]'
 	$(PY) bench/run.py
+	$(PY) bench/generation.py
 
 clean:
 	rm -rf generated/*/ generated/.tmp-* generated/.lock-* out/
