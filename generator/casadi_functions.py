@@ -124,6 +124,7 @@ def build_functions(dyn: Dynamics) -> dict[str, FunctionSpec]:
     for i in range(n):
         env[kin.q[i]] = q[i]
         env[kin.qd[i]] = qd[i]
+        env[dyn.qdd[i]] = qdd[i]
     for sym, expr in dyn.program.assignments:
         env[sym] = _translate(expr, env)
 
@@ -140,8 +141,9 @@ def build_functions(dyn: Dynamics) -> dict[str, FunctionSpec]:
     viscous = ca.DM([j.viscous for j in chain.joints])
     coulomb = ca.DM([j.coulomb for j in chain.joints])
     friction = viscous * qd + coulomb * ca.sign(qd)
-    bias = C @ qd + G
-    tau_id = M @ qdd + armature * qdd + bias + friction
+    # Newton-Euler terms (the check compares them with M qdd + C qd + G).
+    bias = mat(dyn.bias)
+    tau_id = mat(dyn.tau) + armature * qdd + friction
     qdd_fd = _cholesky_solve(M + ca.diag(armature), tau - bias - friction)
 
     specs: dict[str, FunctionSpec] = {}

@@ -26,6 +26,10 @@ Lagrangian terms, grouped so that the expressions stay small:
   Bc_j = 1/2 (sum_{k>=j} dI_k/dt + (sum_{k>=j} I_k V_k) xbar*). dI_k/dt has the structure of
   a spatial inertia with zero mass, so its composite is a sum of 9 numbers per body.
 
+* Inverse dynamics and the bias C qd + G also come by Newton-Euler over the same quantities,
+  f_k = I_k a_k + V_k x* (I_k V_k), tau_i = S_i . sum_{k>=i} f_k, with the base accelerated by
+  -g: about half the operations of M qdd + C qd + G, against which the check compares it.
+
 The check stage and the tests verify all of this against finite differences of independently
 computed kinematics and energies, and against Pinocchio.
 """
@@ -255,6 +259,9 @@ class Dynamics:
     kinetic: tuple[sp.Expr, ...]  # T_k = 1/2 V_k . I_k V_k  [J]
     potential: tuple[sp.Expr, ...]  # V_k = -m_k g . c_k  [J]
     gravity: Mat                  # gravity vector in the base frame [m/s^2]
+    qdd: tuple[sp.Symbol, ...] = ()   # joint accelerations of the Newton-Euler terms
+    tau: Mat | None = None        # rigid-body inverse dynamics M qdd + C qd + G (Newton-Euler)
+    bias: Mat | None = None       # C qd + G by Newton-Euler (tau at qdd = 0)
 
 
 class _SpatialInertia:
@@ -353,9 +360,30 @@ def dynamics(kin: Kinematics) -> Dynamics:
             if i < j:
                 C[j, i] = b.let(dot(F[j], Sd[i]) + dot(Q, S[i]))
 
+    # Inverse dynamics by Newton-Euler over the same quantities (far fewer operations than
+    # M qdd + C qd + G; the check compares the two). In base coordinates the body equation is
+    # f_k = I_k a_k + V_k x* (I_k V_k), with a_k = sum_{j<=k} S_j qdd_j + dS_j/dt qd_j and the
+    # base accelerated by -g (Luh, Walker and Paul's trick) so that f_k includes gravity.
+    qdd = tuple(sp.Symbol(f"qdd{i + 1}", real=True) for i in range(n))
+    V = [sp.Matrix(v) for v in kin.V]
+
+    def newton_euler(acc: tuple[sp.Expr, ...]) -> Mat:
+        a = sp.Matrix.vstack(sp.zeros(3, 1), -g)
+        forces = []
+        for k in range(n):
+            a = b.let_matrix(a + Sd[k] * kin.qd[k] + S[k] * acc[k])
+            forces.append(b.let_matrix(bodies[k].apply(a) + force_cross(V[k], momenta[k])))
+        tau, total = [sp.Integer(0)] * n, sp.zeros(6, 1)
+        for k in reversed(range(n)):
+            total = b.let_matrix(total + forces[k])
+            tau[k] = b.let(dot(S[k], total))
+        return Mat(tau)
+
+    tau = newton_euler(qdd)
+    bias = newton_euler((sp.Integer(0),) * n)
     params = Parameters(kin.parameters.symbolic, tuple(pf.values.items()))
     return Dynamics(kin, params, b.freeze(), Mat(M), Mat(C), Mat(G), tuple(coms), tuple(kinetic),
-                    tuple(potential), Mat(g))
+                    tuple(potential), Mat(g), qdd, tau, bias)
 
 
 def _sym(b: ProgramBuilder, m: sp.Matrix) -> sp.Matrix:
