@@ -31,7 +31,10 @@ result = generator.generate(sys.argv[2], out=sys.argv[3], force=True, verbose=Fa
 wall = time.perf_counter() - t
 peak_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 kids_kb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-print(json.dumps({"wall": wall, "peak_mb": max(peak_kb, kids_kb) / 1024,
+from generator.casadi_functions import symbolic_operation_counts
+from generator.derive import derive
+sym = symbolic_operation_counts(derive(result.chain, symbolic=True))
+print(json.dumps({"wall": wall, "peak_mb": max(peak_kb, kids_kb) / 1024, "sym": sym,
                   "timings": result.manifest["timings_s"], "n": result.chain.n,
                   "ops": {k: v["operations"] for k, v in result.manifest["functions"].items()}}))
 """
@@ -51,7 +54,8 @@ def main(argv: list[str] | None = None) -> int:
     robots = (argv if argv is not None else sys.argv[1:]) or ["panda", "sawyer", "baxter_left", "puma560", "ur5"]
     print(f"machine: {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     head = (f"{'robot':<12} {'n':>2} {'derive s':>8} {'casadi s':>8} {'emit s':>6} {'compile s':>9} "
-            f"{'total s':>7} {'peak MB':>7} {'ops M':>6} {'ops C':>6} {'ops G':>6} {'M+C+G':>6} {'fused':>6}  targets")
+            f"{'total s':>7} {'peak MB':>7} {'ops M':>6} {'ops C':>6} {'ops G':>6} {'M+C+G':>6} {'fused':>6} "
+            f"{'symbolic M/C/G':>16}  targets")
     print(head)
     print("-" * len(head))
     ok = True
@@ -71,7 +75,10 @@ def main(argv: list[str] | None = None) -> int:
             ok &= meets or r["n"] < 7
             print(f"{robot:<12} {r['n']:>2} {derive:8.2f} {t.get('casadi', 0):8.2f} {t.get('emit', 0):6.2f} "
                   f"{t.get('compile', 0):9.2f} {r['wall']:7.2f} {r['peak_mb']:7.0f} {ops['M']:6d} {ops['C']:6d} "
-                  f"{ops['G']:6d} {mcg:6d} {ops['all']:6d}  {'met' if meets else 'NOT met'}")
+                  f"{ops['G']:6d} {mcg:6d} {ops['all']:6d} {'/'.join(str(r['sym'][k]) for k in 'MCG'):>16}  "
+                  f"{'met' if meets else 'NOT met'}")
+    print("ops: numeric parameters (what is emitted); 'symbolic M/C/G': the same derivation with "
+          "DH lengths and inertial parameters as symbols, like SymPyBotics")
     print("targets (7 joints): total < 60 s, peak < 2048 MB, M+C+G <= 10000 operations; "
           "SymPyBotics: M ~1400, C ~10300 (symbolic parameters); naive SymPy: ~57000, 843 s")
     return 0 if ok else 1

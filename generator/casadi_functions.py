@@ -170,3 +170,23 @@ def build_functions(dyn: Dynamics) -> dict[str, FunctionSpec]:
         [("M", M), ("C", C), ("G", G), ("J", J), ("Jdot", Jdot), ("T", fk)],
         "M, C, G, J, Jdot and fk in one call (shared subexpressions computed once)")
     return specs
+
+
+def symbolic_operation_counts(dyn: Dynamics) -> dict[str, int]:
+    """Operations of M, C and G when the derivation keeps its parameters as symbols.
+
+    The like-for-like figure to set beside SymPyBotics' counts (which keep the inertial
+    parameters symbolic): each parameter becomes a CasADi input instead of a number.
+    """
+    kin = dyn.kinematics
+    env: dict[sp.Symbol, ca.SX] = {}
+    for sym in (*kin.q, *kin.qd, *dyn.qdd, *(p for p, _ in dyn.parameters.values)):
+        env[sym] = ca.SX.sym(sym.name)
+    for sym, expr in dyn.program.assignments:
+        env[sym] = _translate(expr, env)
+    inputs = [env[s] for s in env if s not in dict(dyn.program.assignments)]
+    out = {}
+    for name, m in (("M", dyn.M), ("C", dyn.C), ("G", dyn.G)):
+        expr = ca.vertcat(*[_translate(x, env) for x in m])
+        out[name] = count_operations(ca.Function(name, inputs, [expr]))
+    return out
