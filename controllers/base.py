@@ -227,13 +227,19 @@ class JointTerms:
         self.armature, self.viscous, self.coulomb = vector("armature"), vector("viscous"), vector("coulomb")
         self.active = any(v is not None for v in (self.armature, self.viscous, self.coulomb))
 
-    def torque(self, qdd: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """armature * qdd + viscous * qd + coulomb * sign(qd) [N m]."""
+    def torque(self, qdd: np.ndarray, qd: np.ndarray, direction: np.ndarray | None = None) -> np.ndarray:
+        """armature * qdd + viscous * qd + coulomb * sign(direction) [N m].
+
+        direction: the joint velocity whose sign the Coulomb term follows, by default the
+        measured qd. Controllers pass the desired joint velocity: the measured one flips sign
+        inside a control period near rest, and a compensation held for the whole period then
+        leaves up to twice the Coulomb torque uncancelled (the arm never settles).
+        """
         out = np.zeros_like(qd, dtype=float)
         if self.armature is not None:
             out += self.armature * qdd
         if self.viscous is not None:
             out += self.viscous * qd
         if self.coulomb is not None:
-            out += self.coulomb * np.sign(qd)
+            out += self.coulomb * np.sign(qd if direction is None else direction)
         return out

@@ -114,20 +114,26 @@ def _write_json(path: Path, data: object) -> None:
 
 def _ask_control() -> str | None:
     print(_PROMPT)
-    answer = input().strip()
+    try:
+        answer = input().strip()
+    except EOFError:
+        return None
     return {"1": "joint", "2": "task"}.get(answer)
 
 
 def _demo(args: argparse.Namespace) -> int:
     control = args.control
     if control is None:
+        from generator.robots import resolve
+        resolve(args.robot)   # an unknown robot is reported before anything is asked
         if not sys.stdin.isatty():
-            print("demo: no terminal to ask on; pass --control joint (joint space, computed torque) "
-                  "or --control task (task space, resolved acceleration)", file=sys.stderr)
+            print("error: demo: no terminal to ask on; pass --control joint (joint space, computed "
+                  "torque) or --control task (task space, resolved acceleration)", file=sys.stderr)
             return 2
         control = _ask_control()
         if control is None:
-            print("demo: answer 1 (Joint Space) or 2 (Task Space), or pass --control joint|task", file=sys.stderr)
+            print("error: demo: answer 1 (Joint Space) or 2 (Task Space), or pass --control joint|task",
+                  file=sys.stderr)
             return 2
     return _demo_run(args, control)
 

@@ -29,7 +29,8 @@ class ComputedTorque(Controller):
 
     When the model declares motor armature or joint friction they belong to its equation
     of motion, and ``joint_terms`` (default on) adds armature * a + viscous * qd +
-    coulomb * sign(qd) (measured qd), so the cancellation stays exact.
+    coulomb * sign(qd_d) (the desired velocity: see JointTerms.torque), so the
+    cancellation stays exact while the arm moves and cannot chatter near rest.
 
     Kp [1/s^2], Kv [1/s]: scalars, vectors of n or n x n symmetric positive definite
     matrices. Critically damped per joint with Kv = 2 sqrt(Kp). Output: joint torques [N m].
@@ -62,5 +63,5 @@ class ComputedTorque(Controller):
             M, C, G = self._terms(q, qd)
             tau = M @ a + C @ (qd if self.coriolis == "actual" else d.qd) + G
         if self._joint_terms is not None:
-            tau += self._joint_terms.torque(a, qd)
+            tau += self._joint_terms.torque(a, qd, d.qd)
         return tau

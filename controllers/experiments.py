@@ -239,7 +239,10 @@ class TrackingRun:
         """metrics.json content: the metrics with the names of robot, controller and trajectory."""
         return {"robot": self.robot, "controller": self.controller, "trajectory": self.trajectory,
                 "controller_space": self.space, "rate": self.result.options.rate,
-                "duration": float(self.result.t[-1]), "payload": self.result.options.payload, **self.metrics}
+                "duration": float(self.result.t[-1]), "payload": self.result.options.payload,
+                # A velocity-controlled arm has an ideal inner loop: a payload does not disturb it.
+                "payload_applied": bool(self.result.options.payload) and self.result.output == "torque",
+                **self.metrics}
 
 
 def run_tracking(robot: RobotModel, controller: str, trajectory: str, options: PlantOptions = PlantOptions(),

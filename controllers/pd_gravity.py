@@ -48,5 +48,5 @@ class PDGravity(Controller):
         d = self._joint(ref)
         tau = gain_times(self._kp, d.q - q) + gain_times(self._kv, d.qd - qd) + self._gravity(q)
         if self._friction is not None:
-            tau += self._friction.torque(self._zero, qd)
+            tau += self._friction.torque(self._zero, qd, d.qd)
         return tau

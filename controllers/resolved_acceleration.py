@@ -94,5 +94,5 @@ class ResolvedAcceleration(Controller):
             qdd = J.T @ (W @ a)
         tau = M @ qdd + C @ qd + G
         if self._joint_terms is not None:
-            tau += self._joint_terms.torque(qdd, qd)
+            tau += self._joint_terms.torque(qdd, qd, J.T @ (W @ v_d))   # desired joint velocity
         return tau

@@ -32,8 +32,9 @@ class PlantOptions:
     rate: control rate [Hz]; substeps: RK4 steps per control period (torque plant).
     torque_limits / velocity_limits: clip commands to ``robot.effort_limit`` [N m] /
     ``robot.velocity_limit`` [rad/s] (infinite entries are no limit).
-    payload: a point mass [kg] rigidly held at the tip frame's origin; the plant includes
-    it, the controller's model does not. q_noise [rad], qd_noise [rad/s]: standard
+    payload: a point mass [kg] rigidly held at the tip frame's origin; the torque plant
+    includes it, the controller's model does not (a velocity-controlled arm has an ideal
+    inner loop, so there it has no effect; metrics.json says so in payload_applied). q_noise [rad], qd_noise [rad/s]: standard
     deviations of Gaussian noise on the measured state, drawn from ``seed``.
     velocity_lag: time constant [s] of the velocity loop of a velocity-controlled arm
     (0: the joint velocity equals the command at once).

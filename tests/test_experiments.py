@@ -160,6 +160,9 @@ def test_demo_asks_on_a_terminal(tmp_path, capsys, monkeypatch):
     assert (tmp_path / "joint.png").exists() and json.loads((tmp_path / "metrics.json").read_text())["control"] == "joint"
     monkeypatch.setattr(sys, "stdin", _Stdin(tty=True, text="3\n"))
     assert _main(["demo", "planar2", "--out", str(tmp_path)]) == 2
+    monkeypatch.setattr(sys, "stdin", _Stdin(tty=True, text=""))      # end of input: no answer
+    assert _main(["demo", "planar2", "--out", str(tmp_path)]) == 2
+    assert "--control joint|task" in capsys.readouterr().err
 
 
 def test_track_command_writes_figures_and_metrics(models, tmp_path, capsys):
@@ -219,3 +222,14 @@ def test_run_tracking_reports_saturation(models):
     fast = run_tracking(models("sawyer"), "computed_torque", "circle", PlantOptions(rate=RATE), time_scale=0.05)
     assert fast.metrics["saturated_ticks"] > 0 and fast.metrics["max_position_error"] > 1e-2
     assert fast.summary()["controller_space"] == "joint"
+
+
+@pytest.mark.parametrize("controller", ["computed_torque", "resolved_acceleration"])
+def test_torque_controllers_settle_against_coulomb_friction(controller, models):
+    """PUMA 560 declares Coulomb friction; compensating it from the desired joint velocity lets
+    the arm settle (compensating from the measured velocity left ~4 mm and growing at rest).
+    Measured at 250 Hz: max 0.28 mm, at the end 0.28 mm; bound 0.6 mm."""
+    run = run_tracking(models("puma560"), controller, "line", PlantOptions(rate=250.0))
+    m = run.metrics
+    assert m["max_position_error"] < 0.6e-3, m
+    assert m["final_position_error"] < 0.6e-3, m
