@@ -1,9 +1,11 @@
 """Independent numeric kinematics and energies straight from a :class:`Chain`.
 
-Nothing here shares code with the symbolic derivation beyond the description itself: link
-poses are products of numeric 4x4 matrices, link velocities come from differencing those poses
-along a joint velocity, and energies are summed link by link. The check stage compares the
-generated functions against derivatives of these quantities.
+Nothing here shares code with the symbolic derivation beyond the description itself (the parsed
+Chain and the elementary transforms of transforms.py): link poses are products of numeric 4x4
+matrices, link velocities come from differencing those poses along a joint velocity, and
+energies are summed link by link. The check stage compares the generated functions against
+derivatives of these quantities. What this cannot catch (a misread description, a wrong
+elementary transform) the Pinocchio tests do: their oracle builds its model from the files.
 """
 
 from __future__ import annotations

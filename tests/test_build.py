@@ -161,3 +161,10 @@ def test_base_tip_override_gets_its_own_folder(tmp_path: Path):
     b = generator.generate(urdf, base="panda_link0", tip="panda_link5", out=out, verbose=False)
     assert a.folder != b.folder and a.folder.name == "panda__panda_link0__panda_link8"
     assert generator.generate(urdf, base="panda_link0", tip="panda_link8", out=out, verbose=False).reused
+
+
+def test_model_latex_for_notebooks(models):
+    text = models("planar2").latex("G", symbolic=True)
+    assert text.startswith("\\begin{aligned}") and "G_{1}" in text and "m_{2}" in text
+    with pytest.raises(generator.GeneratorError, match="M"):
+        models("planar2").latex("no_such_quantity")
