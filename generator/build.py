@@ -31,7 +31,7 @@ def generated_dir() -> Path:
 
 
 # Modules that do not shape the build folder's content; editing them rebuilds nothing.
-_NOT_IN_BUILD = {"__init__.py", "build.py", "check.py", "errors.py", "finite_diff.py", "latex.py",
+_NOT_IN_BUILD = {"__init__.py", "build.py", "check.py", "errors.py", "finite_diff.py",
                  "model.py", "reference.py"}
 
 

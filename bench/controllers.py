@@ -1,0 +1,71 @@
+"""Controller and simulator benchmark (issue 3): one control tick and 10 s of closed loop.
+
+For each controller on a 7-joint arm (default sawyer): the median time of one
+``controller.command(q, qd, reference)`` call from Python at states along a circle, and the
+wall time of simulating 10 s at 1 kHz (RK4, one substep) on the generated forward dynamics.
+Targets of issue 3: a tick at most about 20 us; 10 s at 1 kHz in at most a few seconds.
+
+    python bench/controllers.py [ROBOT]
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
+
+import generator  # noqa: E402
+from controllers.experiments import (CONTROLLERS, home_configuration, make_controller,  # noqa: E402
+                                     make_reference, make_trajectory, run_tracking)
+from controllers.simulation import PlantOptions  # noqa: E402
+
+
+def tick_us(ctrl, states, refs, repeats: int = 15) -> float:
+    """Median over ``repeats`` runs of the mean time per command() over all states [us]."""
+    runs = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        for (q, qd), ref in zip(states, refs):
+            ctrl.command(q, qd, ref)
+        runs.append((time.perf_counter() - t) / len(states) * 1e6)
+    return statistics.median(runs)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    name = args[0] if args else "sawyer"
+    robot = generator.load(name, verbose=False)
+    q0 = home_configuration(robot)
+    reference = make_reference(robot, make_trajectory("circle", robot, q0), q0, 1000.0)
+    times = np.linspace(0.5, reference.duration - 0.5, 200)
+    refs = [reference.at(t) for t in times]
+    rng = np.random.default_rng(0)
+    states = [(r.joint.q + rng.normal(0, 1e-3, robot.n) if r.joint is not None else q0,
+               rng.normal(0, 1e-2, robot.n)) for r in refs]
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"Python {platform.python_version()}, numpy {np.__version__}; robot {name} ({robot.n} joints)")
+    print(f"{'controller':<28} {'tick [us]':>9} {'10 s at 1 kHz [s]':>18} {'rms error [mm]':>15}")
+    worst = 0.0
+    for cname in CONTROLLERS:
+        ctrl = make_controller(cname, robot, q0)
+        us = tick_us(ctrl, states, refs)
+        worst = max(worst, us)
+        t = time.perf_counter()
+        run = run_tracking(robot, cname, "circle", PlantOptions(rate=1000.0), q0=q0, reference=reference)
+        wall = time.perf_counter() - t
+        print(f"{cname:<28} {us:9.1f} {wall:18.2f} {run.metrics['rms_position_error'] * 1e3:15.4f}")
+    print(f"targets: tick about 20 us or less (worst here {worst:.1f} us); 10 s at 1 kHz in a few seconds "
+          f"(the circle run is {reference.duration + 1.0:.0f} s of simulated time)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
