@@ -113,17 +113,24 @@ def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
              progress: Callable[[str], Any] | None = None) -> BuildResult:
     """Generate (or reuse) the build of ``robot`` in ``out``/<robot> (default generated/)."""
     t0 = time.perf_counter()
-    chain = robots.read(robot, base, tip)
+    chain = robots.read(robot, base, tip, check_dynamics=False)   # checked below if we build
     say = progress or Progress(chain.name, verbose)
     root = Path(out) if out is not None else generated_dir()
     target = root / folder_name(chain, base, tip)
     timings: dict[str, float] = {"read": time.perf_counter() - t0}
     key = build_key(chain)
+    manifest = read_manifest(target)
+    if not force and is_up_to_date(target, manifest, key):
+        say(f"up to date: {target}")
+        return BuildResult(chain, target, True, manifest)  # type: ignore[arg-type]
+    from .reference import check_mass_matrix
+    check_mass_matrix(chain)          # before anything is written
     with _lock(root, target.name):
-        manifest = read_manifest(target)
+        manifest = read_manifest(target)      # another process may have built it meanwhile
         if not force and is_up_to_date(target, manifest, key):
             say(f"up to date: {target}")
             return BuildResult(chain, target, True, manifest)  # type: ignore[arg-type]
+        timings["read"] = time.perf_counter() - t0
         say(f"read: {chain.kind} chain, {chain.n} joints {list(chain.joint_names)} "
             f"({timings['read']:.2f} s)")
         from .casadi_functions import build_functions

@@ -147,15 +147,13 @@ def run(model: Any, chain: Chain, samples: int = 20, seed: int = 0,
         S = Mdot - 2 * C
         record("Mdot - 2C skew", float(np.max(np.abs(S + S.T))) / max(1.0, float(np.max(np.abs(Mdot)))))
         # Compiled C against the generated NumPy module and the serialized CasADi Functions.
-        err = max(relative_error(M, npm.M(q)), relative_error(C, npm.C(q, qd)),
-                  relative_error(G, npm.G(q)), relative_error(J, npm.J(q)),
-                  relative_error(Jdot, npm.Jdot(q, qd)), relative_error(T, npm.fk(q)))
-        record("C library = NumPy module", err)
+        ours = {"M": M, "C": C, "G": G, "J": J, "Jdot": Jdot, "fk": T}
+        args = {"M": (q,), "C": (q, qd), "G": (q,), "J": (q,), "Jdot": (q, qd), "fk": (q,)}
+        record("C library = NumPy module",
+               max(relative_error(v, getattr(npm, k)(*args[k])) for k, v in ours.items()))
         if cas is not None:
-            err = max(relative_error(M, np.array(cas["M"](q))), relative_error(C, np.array(cas["C"](q, qd))),
-                      relative_error(G, np.array(cas["G"](q)).ravel()), relative_error(J, np.array(cas["J"](q))),
-                      relative_error(Jdot, np.array(cas["Jdot"](q, qd))), relative_error(T, np.array(cas["fk"](q))))
-            record("C library = CasADi Function", err)
+            record("C library = CasADi Function",
+                   max(relative_error(v, np.array(cas[k](*args[k])).reshape(v.shape)) for k, v in ours.items()))
         qdd = rng.uniform(-1, 1, n)
         tau = model.inverse_dynamics(q, qd, qdd)
         tau_ref = (M + np.diag(armature)) @ qdd + C @ qd + G + viscous * qd + coulomb * np.sign(qd)

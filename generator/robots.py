@@ -119,15 +119,18 @@ def load_yaml(path: Path) -> dict[str, Any]:
     return data
 
 
-def read(robot: str | Path, base: str | None = None, tip: str | None = None) -> Chain:
+def read(robot: str | Path, base: str | None = None, tip: str | None = None,
+         check_dynamics: bool = True) -> Chain:
     """Read and validate the description of ``robot`` (a name in robots/ or a path).
 
     base, tip: URDF link names that override the file's choice. Besides the per-field checks,
-    the mass matrix must be non-singular (every joint moves some mass or inertia).
+    the mass matrix must be non-singular (every joint moves some mass or inertia); that check
+    costs ~0.1 s, so the build runs it only when it (re)builds (check_dynamics=False here).
     """
-    from .reference import check_mass_matrix
     chain = _read(robot, base, tip)
-    check_mass_matrix(chain)
+    if check_dynamics:
+        from .reference import check_mass_matrix
+        check_mass_matrix(chain)
     return chain
 
 
