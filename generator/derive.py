@@ -276,8 +276,10 @@ class _SpatialInertia:
         bottom = self.m * v - cross(self.h, w)
         return sp.Matrix.vstack(top, bottom)
 
-    def plus(self, other: "_SpatialInertia") -> "_SpatialInertia":
-        return _SpatialInertia(self.m + other.m, self.h + other.h, self.Ibar + other.Ibar)
+    def plus(self, other: "_SpatialInertia", b: ProgramBuilder) -> "_SpatialInertia":
+        """The composite of two bodies, its 10 parameters bound in the program."""
+        return _SpatialInertia(b.let(self.m + other.m), b.let_matrix(self.h + other.h),
+                               b.let_matrix(self.Ibar + other.Ibar))
 
 
 def dynamics(kin: Kinematics) -> Dynamics:
@@ -327,13 +329,8 @@ def dynamics(kin: Kinematics) -> Dynamics:
         if k == n - 1:
             comp[k], dcomp[k], hcomp[k] = bodies[k], dbodies[k], momenta[k]
         else:
-            nb, nd = comp[k].__class__, None
-            del nb, nd
-            comp[k] = _SpatialInertia(b.let(bodies[k].m + comp[k + 1].m),
-                                      b.let_matrix(bodies[k].h + comp[k + 1].h),
-                                      b.let_matrix(bodies[k].Ibar + comp[k + 1].Ibar))
-            dcomp[k] = _SpatialInertia(sp.Integer(0), b.let_matrix(dbodies[k].h + dcomp[k + 1].h),
-                                       b.let_matrix(dbodies[k].Ibar + dcomp[k + 1].Ibar))
+            comp[k] = bodies[k].plus(comp[k + 1], b)
+            dcomp[k] = dbodies[k].plus(dcomp[k + 1], b)
             hcomp[k] = b.let_matrix(momenta[k] + hcomp[k + 1])
 
     S = [sp.Matrix(s) for s in kin.S]
