@@ -27,3 +27,15 @@ def load_model(robot: str | Path):
 def models():
     """models(name_or_path) -> the compiled Model, built once per session."""
     return load_model
+
+
+@pytest.fixture(scope="session")
+def planar2(models):
+    """The compiled planar2 model."""
+    return models("planar2")
+
+
+@pytest.fixture(scope="session")
+def sawyer(models):
+    """The compiled sawyer model."""
+    return models("sawyer")

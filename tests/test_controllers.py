@@ -23,16 +23,6 @@ from controllers.trajectories import JointSample, Quintic, TaskSample
 EXACT = PlantOptions(rate=1000.0, torque_limits=False)
 
 
-@pytest.fixture(scope="module")
-def planar2(models):
-    return models("planar2")
-
-
-@pytest.fixture(scope="module")
-def sawyer(models):
-    return models("sawyer")
-
-
 def _critically_damped(t: np.ndarray, e0: np.ndarray, w: np.ndarray) -> np.ndarray:
     """Solution of edd + 2 w edot + w^2 e = 0 with e(0) = e0, edot(0) = 0."""
     return e0 * (1.0 + w * t[:, None]) * np.exp(-w * t[:, None])

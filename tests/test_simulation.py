@@ -29,16 +29,6 @@ class _Constant(Controller):
         return self.value
 
 
-@pytest.fixture(scope="module")
-def planar2(models):
-    return models("planar2")
-
-
-@pytest.fixture(scope="module")
-def sawyer(models):
-    return models("sawyer")
-
-
 def _hold(n: int, duration: float) -> ConstantReference:
     return ConstantReference(Reference(joint=JointSample(np.zeros(n), np.zeros(n), np.zeros(n))), duration)
 
