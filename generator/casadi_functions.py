@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import casadi as ca
 import sympy as sp
 
+from . import joint_law
 from .derive import Dynamics
 from .errors import BuildError
 
@@ -140,11 +141,12 @@ def build_functions(dyn: Dynamics) -> dict[str, FunctionSpec]:
     armature = ca.DM([j.armature for j in chain.joints])
     viscous = ca.DM([j.viscous for j in chain.joints])
     coulomb = ca.DM([j.coulomb for j in chain.joints])
-    friction = viscous * qd + coulomb * ca.sign(qd)
-    # Newton-Euler terms (the check compares them with M qdd + C qd + G).
+    # Newton-Euler terms (the check compares them with M qdd + C qd + G); the joint law adds
+    # armature and friction (joint_law.py, the one definition).
     bias = mat(dyn.bias)
-    tau_id = mat(dyn.tau) + armature * qdd + friction
-    qdd_fd = _cholesky_solve(M + ca.diag(armature), tau - bias - friction)
+    tau_id = joint_law.inverse_dynamics(mat(dyn.tau), qdd, qd, armature, viscous, coulomb, ca.sign)
+    qdd_fd = _cholesky_solve(M + ca.diag(armature),
+                             joint_law.forward_dynamics_rhs(tau, bias, qd, viscous, coulomb, ca.sign))
 
     specs: dict[str, FunctionSpec] = {}
 

@@ -17,6 +17,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from . import joint_law
 from .description import Chain
 from .finite_diff import DEFAULT_STEP, directional, jacobian, relative_error
 from .reference import ReferenceModel
@@ -156,7 +157,8 @@ def run(model: Any, chain: Chain, samples: int = 20, seed: int = 0,
                    max(relative_error(v, np.array(cas[k](*args[k])).reshape(v.shape)) for k, v in ours.items()))
         qdd = rng.uniform(-1, 1, n)
         tau = model.inverse_dynamics(q, qd, qdd)
-        tau_ref = (M + np.diag(armature)) @ qdd + C @ qd + G + viscous * qd + coulomb * np.sign(qd)
+        tau_ref = joint_law.inverse_dynamics(M @ qdd + C @ qd + G, qdd, qd, armature, viscous, coulomb,
+                                             np.sign)
         record("inverse dynamics", relative_error(tau, tau_ref))
         record("forward dynamics", relative_error(model.forward_dynamics(q, qd, tau), qdd))
 
