@@ -39,7 +39,7 @@ def _robot_args(p: argparse.ArgumentParser, out_help: str) -> None:
 def cmd_generate(args: argparse.Namespace) -> int:
     from generator.build import generate
     result = generate(args.robot, base=args.base, tip=args.tip, out=args.out, force=args.force)
-    ops = {k: v["operations"] for k, v in result.manifest["functions"].items()}
+    ops = {k: v.operations for k, v in result.manifest.functions.items()}
     print(f"{result.chain.name}: {result.chain.n} joints -> {result.folder}"
           f"{' (up to date, reused)' if result.reused else ''}")
     print("operations: " + ", ".join(f"{k} {v}" for k, v in ops.items()))

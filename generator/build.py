@@ -1,17 +1,24 @@
 """The pipeline in one call: description -> derivation -> emitted, compiled build folder.
 
 A build is reused when its manifest's key (description hash, generator source hash, tool
-versions, format) equals the current one; otherwise it is rebuilt. Builds of the same robot are
-serialized with a lock file, and each is written to a temporary folder first (see emit.py).
+versions, format) equals the current one and every artifact still has the content hash the
+manifest recorded; otherwise it is rebuilt. Builds of the same folder are serialized with a lock
+file; each is written to a temporary folder first (see emit.py), and temporary folders that a
+killed build left behind are removed by the next build of the same folder.
+
+Deciding that a build is up to date imports no SymPy, CasADi or Jinja: those are imported only
+when something is (re)built.
 """
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import hashlib
-import json
 import os
 import re
+import shutil
+import stat
 import sys
 import time
 from contextlib import contextmanager
@@ -19,8 +26,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
-from . import robots
+from . import manifest as manifest_mod, robots, toolchain
 from .description import Chain
+from .errors import BuildError
+from .manifest import FORMAT_VERSION, Manifest
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 
@@ -31,8 +40,8 @@ def generated_dir() -> Path:
 
 
 # Modules that do not shape the build folder's content; editing them rebuilds nothing.
-_NOT_IN_BUILD = {"__init__.py", "build.py", "check.py", "errors.py", "finite_diff.py",
-                 "model.py", "reference.py"}
+_NOT_IN_BUILD = {"__init__.py", "__main__.py", "build.py", "check.py", "errors.py",
+                 "finite_diff.py", "model.py", "reference.py", "_reaper.py", "machine.py"}
 
 
 def generator_hash() -> str:
@@ -41,16 +50,15 @@ def generator_hash() -> str:
     pkg = Path(__file__).resolve().parent
     sources = [p for p in pkg.glob("*.py") if p.name not in _NOT_IN_BUILD]
     templates = [p for p in (pkg / "templates").glob("*.j2") if not p.name.endswith(".tex.j2")]
-    for path in sorted(sources + templates):
+    for path in sorted(sources + templates + list((pkg / "csrc").glob("*"))):
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()
 
 
 def build_key(chain: Chain) -> dict[str, Any]:
-    from .emit import FORMAT_VERSION, tool_versions
     return {"format_version": FORMAT_VERSION, "description_hash": chain.content_hash(),
-            "generator_hash": generator_hash(), "tools": tool_versions()}
+            "generator_hash": generator_hash(), "tools": toolchain.tool_versions()}
 
 
 @dataclass(frozen=True)
@@ -58,7 +66,7 @@ class BuildResult:
     chain: Chain
     folder: Path
     reused: bool
-    manifest: dict[str, Any]
+    manifest: Manifest
 
 
 class Progress:
@@ -73,31 +81,56 @@ class Progress:
 
 
 @contextmanager
-def _lock(folder: Path, robot: str) -> Iterator[None]:
-    folder.mkdir(parents=True, exist_ok=True)
-    with open(folder / f".lock-{robot}", "w") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
+def _lock(folder: Path, name: str) -> Iterator[None]:
+    """An exclusive lock on folder/.lock-<name>, opened without following a symbolic link and
+    without truncating (a planted link can neither redirect nor clobber anything)."""
+    path = folder / f".lock-{name}"
+    try:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            raise BuildError(f"{path} is a symbolic link; a lock file must be a plain file "
+                             "(remove the link)") from None
+        raise BuildError(f"cannot open the lock file {path}: {exc.strerror}") from None
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise BuildError(f"{path} is not a regular file; remove it")
+        fcntl.flock(fd, fcntl.LOCK_EX)
         try:
             yield
         finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
+            fcntl.flock(fd, fcntl.LOCK_UN)
+    finally:
+        os.close(fd)
 
 
-def read_manifest(folder: Path) -> dict[str, Any] | None:
-    try:
-        return json.loads((folder / "manifest.json").read_text())
-    except (OSError, ValueError):
-        return None
+def remove_stale_folders(root: Path, name: str) -> list[Path]:
+    """Remove the temporary folders a killed build of ``name`` left in ``root``.
+
+    Called with the folder's lock held, so no live build of ``name`` owns any of them.
+    """
+    removed = []
+    for pattern in (f".tmp-{name}-*", f".old-{name}-*"):
+        for path in root.glob(pattern):
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path, ignore_errors=True)
+                removed.append(path)
+    return removed
 
 
-def is_up_to_date(folder: Path, manifest: dict[str, Any] | None, key: dict[str, Any]) -> bool:
-    """Same key, and the artifacts are still there (a folder emptied by hand is rebuilt)."""
-    if manifest is None or any(manifest.get(k) != v for k, v in key.items()):
+def is_up_to_date(folder: Path, manifest: Manifest | None, key: dict[str, Any]) -> bool:
+    """Same key, and every recorded artifact is present with its recorded content hash."""
+    if manifest is None or manifest.key() != key:
         return False
-    robot = manifest.get("robot", "")
-    needed = [folder / f"{robot}_numpy.py", folder / "casadi"]
-    needed += [folder / name for name in manifest.get("files", [])]
-    return all(p.exists() for p in needed) and any(folder.glob("*.so"))
+    if not manifest.artifacts or set(manifest.functions) != set(_function_names()):
+        return False
+    return all(manifest_mod.artifact_problem(folder, manifest, name) is None
+               for name in manifest.artifacts)
+
+
+def _function_names() -> list[str]:
+    from .functions import FUNCTIONS
+    return [f.name for f in FUNCTIONS]
 
 
 def folder_name(chain: Chain, base: str | None, tip: str | None) -> str:
@@ -106,6 +139,23 @@ def folder_name(chain: Chain, base: str | None, tip: str | None) -> str:
         return chain.name
     clean = lambda s: re.sub(r"[^A-Za-z0-9_]", "_", s)[:40]
     return f"{chain.name}__{clean(chain.base_link)}__{clean(chain.tip_link)}"
+
+
+def check_toolchain(root: Path) -> None:
+    """Fail before any derivation when nothing could be compiled or written."""
+    toolchain.compiler()
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise BuildError(f"cannot create the output folder {root}: {exc.strerror}") from None
+    if not os.access(root, os.W_OK | os.X_OK):
+        raise BuildError(f"the output folder {root} is not writable; choose another with --out "
+                         "or ROBOTGEN_GENERATED_DIR")
+
+
+def request_of(robot: str | Path, base: str | None, tip: str | None) -> dict[str, Any]:
+    """The build request as recorded in the manifest (what `regenerate with` prints)."""
+    return {"robot": str(robot), "base": base, "tip": tip}
 
 
 def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
@@ -117,40 +167,50 @@ def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
     say = progress or Progress(chain.name, verbose)
     root = Path(out) if out is not None else generated_dir()
     target = root / folder_name(chain, base, tip)
-    timings: dict[str, float] = {"read": time.perf_counter() - t0}
     key = build_key(chain)
-    manifest = read_manifest(target)
-    if not force and is_up_to_date(target, manifest, key):
+    existing = manifest_mod.read(target)
+    if not force and is_up_to_date(target, existing, key):
         say(f"up to date: {target}")
-        return BuildResult(chain, target, True, manifest)  # type: ignore[arg-type]
+        return BuildResult(chain, target, True, existing)  # type: ignore[arg-type]
+    check_toolchain(root)
     from .reference import check_mass_matrix
     check_mass_matrix(chain)          # before anything is written
     with _lock(root, target.name):
-        manifest = read_manifest(target)      # another process may have built it meanwhile
-        if not force and is_up_to_date(target, manifest, key):
+        existing = manifest_mod.read(target)    # another process may have built it meanwhile
+        if not force and is_up_to_date(target, existing, key):
             say(f"up to date: {target}")
-            return BuildResult(chain, target, True, manifest)  # type: ignore[arg-type]
-        timings["read"] = time.perf_counter() - t0
-        say(f"read: {chain.kind} chain, {chain.n} joints {list(chain.joint_names)} "
-            f"({timings['read']:.2f} s)")
-        from .casadi_functions import build_functions
-        from .derive import dynamics, kinematics
-        from .emit import write_build
-        t = time.perf_counter()
-        kin = kinematics(chain)
-        timings["kinematics"] = time.perf_counter() - t
-        say(f"derive kinematics: fk, J, Jdot ({timings['kinematics']:.2f} s)")
-        t = time.perf_counter()
-        dyn = dynamics(kin)
-        timings["dynamics"] = time.perf_counter() - t
-        say(f"derive dynamics: M, C, G, {len(dyn.program)} intermediate quantities "
-            f"({timings['dynamics']:.2f} s)")
-        t = time.perf_counter()
-        specs = build_functions(dyn)
-        timings["casadi"] = time.perf_counter() - t
-        ops = {k: s.operations for k, s in specs.items() if k in ("M", "C", "G")}
-        say(f"casadi: {len(specs)} functions, operations M {ops['M']}, C {ops['C']}, "
-            f"G {ops['G']} ({timings['casadi']:.2f} s)")
-        write_build(chain, specs, target, key, timings, len(dyn.program), say)
-        say(f"done: {target} ({time.perf_counter() - t0:.2f} s in all)")
-        return BuildResult(chain, target, False, read_manifest(target))  # type: ignore[arg-type]
+            return BuildResult(chain, target, True, existing)  # type: ignore[arg-type]
+        for path in remove_stale_folders(root, target.name):
+            say(f"removed {path.name}, left by an interrupted build")
+        keep = existing is not None and existing.description_hash == key["description_hash"]
+        _build(chain, target, key, request_of(robot, base, tip), keep, say, t0)
+        return BuildResult(chain, target, False, manifest_mod.load(target))
+
+
+def _build(chain: Chain, target: Path, key: dict[str, Any], request: dict[str, Any],
+           keep_documents: bool, say: Callable[[str], Any], t0: float) -> None:
+    """Derive, translate, emit and compile ``chain`` into ``target`` (the lock is held)."""
+    from .casadi_functions import build_functions
+    from .derive import dynamics, kinematics
+    from .emit import write_build
+    timings: dict[str, float] = {"read": time.perf_counter() - t0}
+    say(f"read: {chain.kind} chain, {chain.n} joints {list(chain.joint_names)} "
+        f"({timings['read']:.2f} s)")
+    t = time.perf_counter()
+    kin = kinematics(chain)
+    timings["kinematics"] = time.perf_counter() - t
+    say(f"derive kinematics: fk, J, Jdot ({timings['kinematics']:.2f} s)")
+    t = time.perf_counter()
+    dyn = dynamics(kin)
+    timings["dynamics"] = time.perf_counter() - t
+    say(f"derive dynamics: M, C, G, {len(dyn.program)} intermediate quantities "
+        f"({timings['dynamics']:.2f} s)")
+    t = time.perf_counter()
+    specs = build_functions(dyn)
+    timings["casadi"] = time.perf_counter() - t
+    ops = {k: s.operations for k, s in specs.items() if k in ("M", "C", "G")}
+    say(f"casadi: {len(specs)} functions, operations M {ops['M']}, C {ops['C']}, "
+        f"G {ops['G']} ({timings['casadi']:.2f} s); compiling next")
+    write_build(chain, specs, target, key, timings, len(dyn.program), say, request,
+                keep_documents)
+    say(f"done: {target} ({time.perf_counter() - t0:.2f} s in all)")

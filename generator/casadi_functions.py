@@ -16,9 +16,7 @@ import sympy as sp
 from . import joint_law
 from .derive import Dynamics
 from .errors import BuildError
-
-# Outputs that are vectors (returned with shape (n,)); all others are matrices, even 1 x 1.
-VECTOR_OUTPUTS = frozenset({"G", "h", "tau", "qdd"})
+from .functions import FUNCTIONS, FunctionDef
 
 ARITHMETIC_OPS = {
     ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_DIV, ca.OP_NEG, ca.OP_SQ, ca.OP_SQRT, ca.OP_SIN,
@@ -148,30 +146,27 @@ def build_functions(dyn: Dynamics) -> dict[str, FunctionSpec]:
     qdd_fd = _cholesky_solve(M + ca.diag(armature),
                              joint_law.forward_dynamics_rhs(tau, bias, qd, viscous, coulomb, ca.sign))
 
-    specs: dict[str, FunctionSpec] = {}
+    outputs: dict[str, tuple[ca.SX, ...]] = {
+        "fk": (fk,), "J": (J,), "Jdot": (Jdot,), "M": (M,), "C": (C,), "G": (G,),
+        "bias": (bias,), "inverse_dynamics": (tau_id,), "forward_dynamics": (qdd_fd,),
+        "all": (M, C, G, J, Jdot, fk),
+    }
+    symbols = {"q": q, "qd": qd, "qdd": qdd, "tau": tau}
+    return {d.name: make_spec(robot, n, d, [symbols[a.name] for a in d.inputs], outputs[d.name])
+            for d in FUNCTIONS}
 
-    def add(name: str, ins: list[tuple[str, ca.SX]], outs: list[tuple[str, ca.SX]], doc: str) -> None:
-        f = ca.Function(f"{robot}_{name}", [x for _, x in ins], [ca.densify(y) for _, y in outs],
-                        [nm for nm, _ in ins], [nm for nm, _ in outs])
-        specs[name] = FunctionSpec(name, f, tuple((nm, x.numel()) for nm, x in ins),
-                                   tuple((nm, y.shape) for nm, y in outs), doc,
-                                   tuple(nm in VECTOR_OUTPUTS for nm, _ in outs))
 
-    add("fk", [("q", q)], [("T", fk)], "4x4 pose of the tip frame in the base frame")
-    add("J", [("q", q)], [("J", J)], "6 x n geometric Jacobian, rows [v; w], base-frame axes")
-    add("Jdot", [("q", q), ("qd", qd)], [("Jdot", Jdot)], "time derivative of J along qd")
-    add("M", [("q", q)], [("M", M)], "joint-space mass matrix [kg m^2]")
-    add("C", [("q", q), ("qd", qd)], [("C", C)], "Coriolis matrix, Christoffel form")
-    add("G", [("q", q)], [("G", G)], "gravity torques dV/dq [N m]")
-    add("bias", [("q", q), ("qd", qd)], [("h", bias)], "C(q, qd) qd + G(q) [N m]")
-    add("inverse_dynamics", [("q", q), ("qd", qd), ("qdd", qdd)], [("tau", tau_id)],
-        "tau = (M + diag(armature)) qdd + C qd + G + friction [N m]")
-    add("forward_dynamics", [("q", q), ("qd", qd), ("tau", tau)], [("qdd", qdd_fd)],
-        "joint accelerations for torques tau (inverse of inverse_dynamics)")
-    add("all", [("q", q), ("qd", qd)],
-        [("M", M), ("C", C), ("G", G), ("J", J), ("Jdot", Jdot), ("T", fk)],
-        "M, C, G, J, Jdot and fk in one call (shared subexpressions computed once)")
-    return specs
+def make_spec(robot: str, n: int, definition: FunctionDef, inputs: list[ca.SX],
+              outputs: tuple[ca.SX, ...]) -> FunctionSpec:
+    """The FunctionSpec of one declared function from its input symbols and output expressions."""
+    d = definition
+    shapes = d.output_shapes(n)
+    for (name, shape), y in zip(shapes, outputs):
+        if tuple(y.shape) != shape:
+            raise BuildError(f"{d.name}: output {name} has shape {y.shape}, declared {shape}")
+    f = ca.Function(f"{robot}_{d.name}", inputs, [ca.densify(y) for y in outputs],
+                    [a.name for a in d.inputs], [a.name for a in d.outputs])
+    return FunctionSpec(d.name, f, d.input_sizes(n), shapes, d.doc, d.vector_flags)
 
 
 def symbolic_operation_counts(dyn: Dynamics) -> dict[str, int]:

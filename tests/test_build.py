@@ -48,14 +48,14 @@ def test_reuse_and_rebuild(planar_copy: Path, tmp_path: Path):
     out = tmp_path / "gen"
     first = generator.generate(planar_copy, out=out, verbose=False)
     again = generator.generate(planar_copy, out=out, verbose=False)
-    assert again.reused and again.manifest["description_hash"] == first.manifest["description_hash"]
+    assert again.reused and again.manifest.description_hash == first.manifest.description_hash
     model = generator.load(planar_copy, out=out, verbose=False)
     M_before = model.M(np.array([0.3, 0.4]))
     # A changed description (heavier link 2) is stale: rebuilt, and the new model differs.
     planar_copy.write_text(planar_copy.read_text().replace("mass: 1.0", "mass: 2.0"))
     rebuilt = generator.generate(planar_copy, out=out, verbose=False)
     assert not rebuilt.reused
-    assert rebuilt.manifest["description_hash"] != first.manifest["description_hash"]
+    assert rebuilt.manifest.description_hash != first.manifest.description_hash
     M_after = generator.load(planar_copy, out=out, verbose=False).M(np.array([0.3, 0.4]))
     assert not np.allclose(M_before, M_after)
 
@@ -163,8 +163,9 @@ def test_base_tip_override_gets_its_own_folder(tmp_path: Path):
     assert generator.generate(urdf, base="panda_link0", tip="panda_link8", out=out, verbose=False).reused
 
 
-def test_model_latex_for_notebooks(models):
-    text = models("planar2").latex("G", symbolic=True)
+def test_latex_of_a_model_for_notebooks(models):
+    from generator.latex import quantity_latex
+    text = quantity_latex(models("planar2"), "G", symbolic=True)
     assert text.startswith("\\begin{aligned}") and "G_{1}" in text and "m_{2}" in text
     with pytest.raises(generator.GeneratorError, match="M"):
-        models("planar2").latex("no_such_quantity")
+        quantity_latex(models("planar2"), "no_such_quantity")

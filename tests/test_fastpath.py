@@ -47,12 +47,12 @@ def ctypes_robot(robot):
 
 
 def test_manifest_names_the_extension(robot):
-    info = robot.manifest["python_extension"]
+    info = robot.manifest.python_extension
     assert info["module"] == f"_{robot.name}_{info['tag']}"
     assert robot.extension.BUILD_TAG == info["tag"] and robot.extension.ROBOT == robot.name
     assert Path(robot.extension.__file__).name == info["file"]
     assert robot.extension.BATCH_THREADS >= 1
-    assert set(robot.functions) == set(robot.manifest["functions"])
+    assert set(robot.functions) == set(robot.manifest.functions)
 
 
 def test_same_numbers_as_numpy_module_and_casadi(robot):
@@ -264,20 +264,20 @@ def test_rebuilt_model_in_the_same_process_is_the_new_one(tmp_path):
     path.write_text(source.replace("mass: 1.0", "mass: 2.0"))
     after = generator.load(path, out=out, verbose=False)
     assert after.call_path == "extension"
-    assert after.manifest["python_extension"]["tag"] != before.manifest["python_extension"]["tag"]
+    assert after.manifest.python_extension["tag"] != before.manifest.python_extension["tag"]
     np.testing.assert_allclose(after.M(q), after.numpy.M(q), rtol=RTOL, atol=ATOL)
     assert not np.allclose(after.M(q), M_before)
     np.testing.assert_array_equal(before.M(q), M_before)   # the old model keeps working
 
 
 def test_build_without_python_headers_falls_back_to_ctypes(tmp_path, monkeypatch):
-    import generator.emit as emit
+    import generator.toolchain as toolchain
 
     path = tmp_path / "arm3.yaml"
     path.write_text((ROOT / "robots" / "planar2.yaml").read_text().replace("name: planar2", "name: arm3"))
-    monkeypatch.setattr(emit, "python_headers", lambda: ([], "Python.h not found (test)"))
+    monkeypatch.setattr(toolchain, "python_headers", lambda: ([], "Python.h not found (test)"))
     model = generator.load(path, out=tmp_path / "gen", verbose=False)
-    assert model.manifest["python_extension"] is None and model.call_path == "ctypes"
+    assert model.manifest.python_extension is None and model.call_path == "ctypes"
     assert model.extension is None
     with pytest.raises(generator.BuildError, match="no Python extension"):
         Model(model.folder, call_path="extension")
@@ -293,7 +293,7 @@ def test_native_build_from_another_cpu_is_refused(models, tmp_path):
     copy = tmp_path / "planar2"
     shutil.copytree(source, copy)
     manifest = json.loads((copy / "manifest.json").read_text())
-    manifest["tools"]["cflags"] = "-O2 -march=native"
+    manifest["toolchain"]["cflags"] = "-O2 -march=native"
     manifest["tools"]["cpu"] = "0" * 16
     (copy / "manifest.json").write_text(json.dumps(manifest))
     with pytest.raises(generator.BuildError, match="another processor"):

@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from typing import Sequence
 
 import sympy as sp
@@ -140,16 +142,29 @@ def quantity_displays(ctx: Context, shown: set, name: str) -> list[Display]:
     raise UnknownQuantityError(name)
 
 
-def quantity_latex(chain: Chain, quantity: str, symbolic: bool = False) -> str:
-    """LaTeX (math mode, an aligned block) of one quantity of ``chain``, with every intermediate
-    quantity it needs; for notebooks, e.g. ``IPython.display.Math(quantity_latex(...))``.
+def chain_of(robot: Any) -> Chain:
+    """The chain a loaded model was built from (or ``robot`` itself when it is a Chain)."""
+    if isinstance(robot, Chain):
+        return robot
+    manifest = getattr(robot, "manifest", None)
+    if manifest is None:
+        raise TypeError(f"expected a Chain or a loaded model, got {type(robot).__name__}")
+    from ..robots import read
+    request = manifest.request or {}
+    return read(manifest.source, request.get("base"), request.get("tip"))
+
+
+def quantity_latex(robot: Any, quantity: str, symbolic: bool = False) -> str:
+    """LaTeX (math mode, an aligned block) of one quantity of ``robot`` (a loaded model or a
+    Chain), with every intermediate quantity it needs; for notebooks, e.g.
+    ``IPython.display.Math(quantity_latex(robot, "M"))``.
 
     quantity: one of QUANTITIES (M, C, G, J, Jdot, fk, transforms, com, kinetic, potential,
     christoffel). symbolic: parameters as symbols instead of numbers.
     """
     if quantity not in QUANTITIES:
         raise UnknownQuantityError(quantity)
-    ctx = build_context(chain, symbolic)
+    ctx = build_context(chain_of(robot), symbolic)
     displays = quantity_displays(ctx, set(), quantity)
     pr = make_printer(ctx.names, ctx.q)
     lines: list[list[str]] = []

@@ -27,13 +27,15 @@ def write_document(robot: str, out: str | Path | None = None, symbolic: bool = F
     Files are written to a temporary name and moved into place; a pdflatex failure raises
     BuildError with the end of its log and leaves no PDF behind.
     """
-    from ..build import generated_dir
+    from ..build import folder_name, generated_dir
     from ..robots import read
     say = progress or (lambda message: None)
     chain = read(robot, base, tip)
     say(f"latex: deriving {chain.name} ({'symbolic' if symbolic else 'numeric'} parameters)")
     text = document(chain, symbolic)
-    folder = (Path(out) if out is not None else generated_dir()) / chain.name
+    # The document belongs to the build it describes: the same folder (build.folder_name), and
+    # a rebuild of the same description keeps it (emit.KEPT_ACROSS_REBUILDS).
+    folder = (Path(out) if out is not None else generated_dir()) / folder_name(chain, base, tip)
     folder.mkdir(parents=True, exist_ok=True)
     tex_path = folder / "derivation.tex"
     pdf_path = folder / "derivation.pdf"

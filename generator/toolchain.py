@@ -1,0 +1,171 @@
+"""The C toolchain: compiler discovery and flags, the Python headers, tool versions, and running
+compiler commands in parallel so that they die with the generator.
+
+Cheap on purpose: :func:`tool_versions` (part of the build key, computed on every
+``generator.load``) imports no SymPy, CasADi or Jinja and runs no subprocess.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import sysconfig
+from functools import lru_cache
+from importlib import metadata
+from pathlib import Path
+
+from .errors import BuildError
+from .machine import cpu_fingerprint
+
+_REAPER = Path(__file__).resolve().parent / "_reaper.py"
+COMPILE_TIMEOUT_S = 1800
+
+
+def compiler_name() -> str:
+    return os.environ.get("CC", "gcc")
+
+
+def compiler() -> str:
+    """The C compiler's path; BuildError when it is missing (checked before any derivation)."""
+    cc = compiler_name()
+    path = shutil.which(cc)
+    if path is None:
+        raise BuildError(f"C compiler {cc!r} not found; install gcc (apt-get install gcc) or set CC "
+                         "to a C compiler")
+    return path
+
+
+def cflags() -> list[str]:
+    """Compiler flags: $ROBOTGEN_CFLAGS, else -O2 plus -march=native where the compiler takes it.
+
+    -march=native (FMA and AVX on x86) makes the larger functions 20-35 % faster than plain -O2
+    (-O3 gains nothing over -O2; bench/run.py --flags measures it). Results differ from -O2 only
+    by rounding (fused multiply-add), about 1e-15 relative; no -ffast-math. The build key holds the
+    CPU fingerprint, so such a build is never reused on another processor (see machine.py).
+    """
+    env = os.environ.get("ROBOTGEN_CFLAGS")
+    if env is not None:
+        return env.split()
+    return ["-O2", *_native_arch(compiler_name())]
+
+
+@lru_cache(maxsize=8)
+def _native_arch(cc: str) -> list[str]:
+    """["-march=native"] if ``cc`` accepts it (probed once per process), else []."""
+    if shutil.which(cc) is None:
+        return []
+    try:
+        proc = subprocess.run([cc, "-march=native", "-x", "c", "-E", "-o", os.devnull, os.devnull],
+                              capture_output=True, timeout=30)
+    except (OSError, subprocess.SubprocessError):
+        return []
+    return ["-march=native"] if proc.returncode == 0 else []
+
+
+def compiler_identity() -> str:
+    """The compiler as the build key sees it: its resolved path, size and modification time.
+
+    A stat instead of running ``cc --version``: a cached load must not start a subprocess. An
+    upgraded compiler changes the file, so builds are redone with it.
+    """
+    path = shutil.which(compiler_name())
+    if path is None:
+        return "missing"
+    real = os.path.realpath(path)
+    try:
+        st = os.stat(real)
+    except OSError:
+        return real
+    return f"{real} {st.st_size} {int(st.st_mtime)}"
+
+
+def compiler_version() -> str:
+    """First line of ``cc --version`` (recorded in the manifest; not part of the key)."""
+    try:
+        out = subprocess.run([compiler(), "--version"], capture_output=True, text=True, timeout=30)
+        return out.stdout.splitlines()[0] if out.stdout else "unknown"
+    except (OSError, subprocess.SubprocessError, BuildError):
+        return "unknown"
+
+
+def python_headers() -> tuple[list[str], str | None]:
+    """Include folders for a CPython extension using NumPy, or ([], reason) when missing."""
+    import numpy as np
+    include = sysconfig.get_paths().get("include") or ""
+    if not (Path(include) / "Python.h").exists():
+        return [], (f"Python.h not found in {include!r} (install the Python development headers, "
+                    f"e.g. apt-get install python3-dev)")
+    numpy_include = np.get_include()
+    if not (Path(numpy_include) / "numpy" / "arrayobject.h").exists():
+        return [], f"numpy/arrayobject.h not found in {numpy_include!r}"
+    return [include, numpy_include], None
+
+
+def _version(dist: str) -> str:
+    try:
+        return metadata.version(dist)
+    except metadata.PackageNotFoundError:
+        return "missing"
+
+
+def tool_versions() -> dict[str, str]:
+    """Everything a build depends on besides the description and the generator's sources.
+
+    python_abi and python_headers are here so that a build made without the extension (headers
+    missing) is rebuilt with it once the headers are installed, and never loaded by another ABI;
+    cpu so that code compiled with -march=native is rebuilt on another processor; cflags is the
+    request ($ROBOTGEN_CFLAGS or "default"), the flags used are in the manifest's toolchain.
+    """
+    return {"python": platform.python_version(), "sympy": _version("sympy"),
+            "casadi": _version("casadi"), "numpy": _version("numpy"), "jinja2": _version("jinja2"),
+            "cc": compiler_identity(), "cflags": os.environ.get("ROBOTGEN_CFLAGS", "default"),
+            "cpu": cpu_fingerprint(), "python_abi": str(sysconfig.get_config_var("SOABI")),
+            "python_headers": "yes" if python_headers()[1] is None else "no"}
+
+
+def toolchain_record() -> dict[str, str]:
+    """What the manifest records of the compiler actually used."""
+    return {"cc_version": compiler_version(), "cflags": " ".join(cflags())}
+
+
+def run_all(commands: list[list[str]], what: str) -> None:
+    """Run compiler commands concurrently; BuildError with the first failure's output.
+
+    Each runs under _reaper.py, in a process group that is killed when this process dies (even
+    by kill -9) or when this call is interrupted.
+    """
+    procs: list[tuple[list[str], subprocess.Popen[str]]] = []
+    wrap = [sys.executable, "-I", "-S", str(_REAPER), str(os.getpid()), "--"]
+    try:
+        for cmd in commands:
+            procs.append((cmd, subprocess.Popen(wrap + cmd, stdout=subprocess.PIPE,
+                                                stderr=subprocess.PIPE, text=True)))
+        failures = []
+        for cmd, p in procs:
+            try:
+                _, err = p.communicate(timeout=COMPILE_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                p.terminate()
+                _, err = p.communicate()
+                failures.append((cmd, f"timed out after {COMPILE_TIMEOUT_S} s\n" + err))
+                continue
+            if p.returncode != 0:
+                failures.append((cmd, err))
+    except BaseException as exc:
+        for _, p in procs:
+            if p.poll() is None:
+                p.terminate()        # the reaper kills the compiler's whole process group
+        for _, p in procs:
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+        if isinstance(exc, OSError):
+            raise BuildError(f"compiling {what}: {exc}") from None
+        raise
+    if failures:
+        cmd, err = failures[0]
+        raise BuildError(f"compiling {what} failed ({' '.join(cmd)}):\n{err[-4000:]}")
