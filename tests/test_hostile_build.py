@@ -1,0 +1,265 @@
+"""The build stage under hostile or broken conditions: text that tries to become code, damaged
+artifacts, planted links, killed builds, a missing compiler, and odd call arguments."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import generator
+from generator.errors import BuildError, GeneratorError
+from generator.model import Model
+
+ROOT = Path(__file__).resolve().parent.parent
+PLANAR = (ROOT / "robots" / "planar2.yaml").read_text()
+
+# Text built to leave a Python string or comment, a C comment, or a C line (trigraph and
+# backslash splices), each trying to create the file PWNED in the current folder.
+PAYLOADS = [
+    '"""\nopen("PWNED", "w").write("x")\n"""',
+    "'''\nopen('PWNED', 'w').write('x')\n'''",
+    "*/ int pwned = system(\"touch PWNED\"); /*",
+    "??/\nint pwned = 1;",
+    "\\\nopen('PWNED','w')",
+    "\u2028open('PWNED','w')\u2029",
+    "#\x0bopen('PWNED','w')",
+]
+
+
+def _import_everything(model: Model) -> None:
+    model.numpy.M(np.zeros(model.n))                  # the generated Python module
+    model.M(np.zeros(model.n))                        # the compiled extension
+    Model(model.folder, call_path="ctypes").M(np.zeros(model.n))   # the C library
+
+
+@pytest.mark.parametrize("payload", PAYLOADS, ids=range(len(PAYLOADS)))
+def test_text_fields_never_become_code(payload: str, tmp_path: Path, monkeypatch):
+    """Source and licence strings and the folder of the description reach generated files
+    (banners, docstrings, manifest); none of them may run."""
+    monkeypatch.chdir(tmp_path)
+    folder = tmp_path / payload.replace("/", "_").replace("\x00", "_")
+    folder.mkdir()
+    path = folder / "arm.yaml"
+    kept = [line for line in PLANAR.replace("name: planar2", "name: arm").splitlines()
+            if not line.startswith(("source:", "licence:", "license:"))]
+    text = "\n".join(kept) + f"\nsource: {json.dumps(payload)}\nlicence: {json.dumps(payload)}\n"
+    path.write_text(text)
+    model = generator.load(path, out=tmp_path / "gen", verbose=False)
+    _import_everything(model)
+    assert not (tmp_path / "PWNED").exists()
+    for name in ("arm.c", "arm.h", "arm_wrap.c", "arm_numpy.py"):
+        body = (model.folder / name).read_text()
+        assert body.isascii(), name
+        # the text appears only inside the one-line banner, escaped
+        assert all(line.startswith(("/* Generated", "# Generated", "'Pure-NumPy"))
+                   for line in body.splitlines() if "PWNED" in line), name
+
+
+@pytest.mark.parametrize("payload", PAYLOADS[:3], ids=range(3))
+def test_file_names_never_become_code(payload: str, tmp_path: Path, monkeypatch):
+    """A description named by its file (no name: key) is refused or built safely."""
+    monkeypatch.chdir(tmp_path)
+    stem = "arm.x" + payload.replace("/", "_")
+    path = tmp_path / f"{stem}.yaml"
+    path.write_text(PLANAR.replace("name: planar2\n", ""))
+    try:
+        model = generator.load(path, out=tmp_path / "gen", verbose=False)
+    except GeneratorError as exc:
+        assert str(path.name)[:20] in str(exc) or "name" in str(exc)
+    else:
+        _import_everything(model)
+    assert not (tmp_path / "PWNED").exists()
+
+
+@pytest.fixture()
+def arm(tmp_path: Path) -> Path:
+    path = tmp_path / "arm.yaml"
+    path.write_text(PLANAR.replace("name: planar2", "name: arm"))
+    return path
+
+
+def test_truncated_extension_is_rebuilt_or_refused(arm: Path, tmp_path: Path):
+    out = tmp_path / "gen"
+    first = generator.generate(arm, out=out, verbose=False)
+    ext = first.folder / first.manifest.python_extension["file"]
+    ext.write_bytes(ext.read_bytes()[:1000])
+    with pytest.raises(BuildError, match="damaged.*content hash"):
+        Model(first.folder)
+    again = generator.generate(arm, out=out, verbose=False)
+    assert not again.reused
+    assert Model(again.folder).call_path == "extension"
+
+
+@pytest.mark.parametrize("artifact", ["arm_numpy.py", "casadi/M.casadi", "libarm.so"])
+def test_edited_artifacts_are_detected(artifact: str, arm: Path, tmp_path: Path):
+    result = generator.generate(arm, out=tmp_path / "gen", verbose=False)
+    path = result.folder / artifact
+    path.write_bytes(path.read_bytes() + b"\n# edited\n")
+    model = Model(result.folder) if artifact != "libarm.so" else None
+    with pytest.raises(BuildError, match=artifact.replace(".", r"\.")):
+        if artifact == "arm_numpy.py":
+            model.numpy  # noqa: B018
+        elif artifact == "casadi/M.casadi":
+            model.casadi("M")
+        else:
+            Model(result.folder, call_path="ctypes")
+    assert not generator.generate(arm, out=tmp_path / "gen", verbose=False).reused
+
+
+def test_edited_manifest_cannot_shrink_ctypes_buffers(arm: Path, tmp_path: Path):
+    result = generator.generate(arm, out=tmp_path / "gen", verbose=False)
+    path = result.folder / "manifest.json"
+    data = json.loads(path.read_text())
+    data["functions"]["M"]["outputs"] = [["M", [1, 1]]]
+    path.write_text(json.dumps(data))
+    with pytest.raises(BuildError, match="differ from the compiled library"):
+        Model(result.folder, call_path="ctypes")
+
+
+def test_symlinked_lock_is_refused_and_its_target_untouched(arm: Path, tmp_path: Path):
+    out = tmp_path / "gen"
+    out.mkdir()
+    victim = tmp_path / "victim.txt"
+    victim.write_text("precious")
+    (out / ".lock-arm").symlink_to(victim)
+    with pytest.raises(BuildError, match="symbolic link"):
+        generator.generate(arm, out=out, verbose=False)
+    assert victim.read_text() == "precious"
+    assert not (out / "arm").exists()
+
+
+def test_missing_compiler_fails_before_the_derivation(arm: Path, tmp_path: Path, monkeypatch):
+    import generator.derive as derive
+
+    def no_derivation(*args, **kwargs):
+        raise AssertionError("derivation ran although no compiler exists")
+
+    monkeypatch.setattr(derive, "kinematics", no_derivation)
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    with pytest.raises(BuildError, match="not found"):
+        generator.generate(arm, out=tmp_path / "gen", verbose=False)
+    assert not any((tmp_path / "gen").glob("arm*"))
+
+
+def _processes_mentioning(text: str) -> list[str]:
+    found = []
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            cmdline = (proc / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        tools = ("gcc", "cc1", " as ", "collect2", "/ld", "_reaper.py", os.environ.get("CC", "gcc"))
+        if text in cmdline and any(tool in cmdline for tool in tools):
+            found.append(f"{proc.name}: {cmdline[:120]}")
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc (Linux)")
+def test_kill_during_compilation_leaves_no_compiler_and_the_next_build_cleans_up(
+        arm: Path, tmp_path: Path):
+    out = tmp_path / "gen"
+    code = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); import generator; "
+            f"generator.generate({str(arm)!r}, out={str(out)!r}, verbose=True)")
+    proc = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.PIPE, text=True)
+    assert proc.stderr is not None
+    for line in proc.stderr:
+        if "compiling next" in line:
+            break
+    deadline = time.monotonic() + 30
+    while not _processes_mentioning(str(out)) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert _processes_mentioning(str(out)), "the compilers never started"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 10
+    while _processes_mentioning(str(out)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert _processes_mentioning(str(out)) == []
+    assert list(out.glob(".tmp-arm-*")), "the killed build should have left its temporary folder"
+    result = generator.generate(arm, out=out, verbose=False)
+    assert not result.reused and not list(out.glob(".tmp-arm-*"))
+
+
+@pytest.mark.parametrize("call_path", ["extension", "ctypes"])
+def test_inputs_that_float_conversion_would_corrupt_are_refused(models, call_path: str):
+    model = Model(models("planar2").folder, call_path=call_path)
+    with pytest.raises(TypeError, match="complex"):
+        model.M(np.array([0.1 + 1j, 0.2]))
+    with pytest.raises(TypeError, match="masked"):
+        model.M(np.ma.array([0.1, 0.2], mask=[True, False]))
+    with pytest.raises(TypeError, match="real numbers"):
+        model.M(None)
+    with pytest.raises(TypeError, match="complex"):
+        model.C.batch(np.zeros((3, 2)), np.zeros((3, 2), complex))
+    with pytest.raises(TypeError, match=r"takes 1 argument \(q\), got 0"):
+        model.M()
+    np.testing.assert_array_equal(model.M([0.1, 0.2]), model.M(np.array([0.1, 0.2])))
+    np.testing.assert_array_equal(model.M(np.array([0, 1])), model.M(np.array([0.0, 1.0])))
+
+
+@pytest.mark.parametrize("call_path", ["extension", "ctypes"])
+def test_all_returns_a_named_tuple(models, call_path: str):
+    model = Model(models("planar2").folder, call_path=call_path)
+    q, qd = np.array([0.3, -0.2]), np.array([0.5, 0.1])
+    out = model.all(q, qd)
+    assert out._fields == ("M", "C", "G", "J", "Jdot", "T")
+    np.testing.assert_array_equal(out.C, model.C(q, qd))
+    np.testing.assert_array_equal(out.T, model.fk(q))
+    batch = model.all.batch(q[None], qd[None])
+    np.testing.assert_array_equal(batch.G[0], model.G(q))
+
+
+def test_extension_functions_have_signatures(models):
+    import inspect
+    model = models("planar2")
+    assert str(inspect.signature(model.C)) == "(q, qd)"
+    assert str(inspect.signature(model.inverse_dynamics)) == "(q, qd, qdd)"
+    assert model.C.__text_signature__ == "(q, qd)"
+
+
+def test_extension_machinery_compiles_cleanly_on_its_own(tmp_path: Path):
+    """csrc/robotgen_pyext.h with a one-function table, -Wall -Werror."""
+    import sysconfig
+    cc = shutil.which(os.environ.get("CC", "gcc"))
+    if cc is None:
+        pytest.skip("no C compiler")
+    src = tmp_path / "probe.c"
+    src.write_text(
+        '#define PY_SSIZE_T_CLEAN\n#include <Python.h>\n#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION\n'
+        '#include <numpy/arrayobject.h>\ntypedef double casadi_real;\ntypedef long long casadi_int;\n'
+        '#define MAX_IN 1\n#define MAX_OUT 1\n#define MAX_ARG 1\n#define MAX_RES 1\n#define MAX_IW 1\n'
+        '#define MAX_W 1\n#define MAX_SCRATCH 1\n#define ROBOTGEN_TYPE_NAME "probe.CompiledFunction"\n'
+        '#include "robotgen_pyext.h"\n'
+        'static int twice(const casadi_real** a, casadi_real** r, casadi_int* iw, casadi_real* w, int m)'
+        ' { (void)iw; (void)w; (void)m; r[0][0] = 2 * a[0][0]; return 0; }\n'
+        'static const FunctionInfo T[] = {{"probe", "f", "twice", twice, 1, {"x"}, {1}, 1, {"y"},'
+        ' {1}, {1}, {1}, "(x)"}};\n'
+        'static struct PyModuleDef def = {PyModuleDef_HEAD_INIT, "probe", NULL, -1, NULL, NULL, NULL, NULL, NULL};\n'
+        'PyMODINIT_FUNC PyInit_probe(void) { import_array(); return robotgen_init_module(&def, T, 1, "probe", 1, "tag"); }\n')
+    include = sysconfig.get_paths()["include"]
+    proc = subprocess.run([cc, "-fsyntax-only", "-Wall", "-Werror", "-pthread",
+                           f"-I{ROOT / 'generator' / 'csrc'}", f"-I{include}", f"-I{np.get_include()}",
+                           str(src)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_cached_load_imports_no_generator_machinery(models):
+    """A cached generator.load pays neither for SymPy, CasADi nor Jinja."""
+    folder = models("planar2").folder
+    code = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); import generator; "
+            f"m = generator.load('planar2', out={str(folder.parent)!r}); m.M([0.1, 0.2]); "
+            "print(sorted(k for k in ('sympy', 'casadi', 'jinja2') if k in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[]", proc.stdout
