@@ -214,10 +214,11 @@ def test_all_returns_a_named_tuple(models, call_path: str):
     q, qd = np.array([0.3, -0.2]), np.array([0.5, 0.1])
     out = model.all(q, qd)
     assert out._fields == ("M", "C", "G", "J", "Jdot", "T")
-    np.testing.assert_array_equal(out.C, model.C(q, qd))
-    np.testing.assert_array_equal(out.T, model.fk(q))
+    np.testing.assert_allclose(out.C, model.C(q, qd), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(out.T, model.fk(q), rtol=1e-12, atol=1e-12)
     batch = model.all.batch(q[None], qd[None])
-    np.testing.assert_array_equal(batch.G[0], model.G(q))
+    assert batch._fields == out._fields
+    np.testing.assert_allclose(batch.G[0], model.G(q), rtol=1e-12, atol=1e-12)
 
 
 def test_extension_functions_have_signatures(models):

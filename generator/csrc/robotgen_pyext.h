@@ -577,6 +577,8 @@ static PyTypeObject* result_type(const char* robot, const FunctionInfo* f) {
     static int made = 0;
     PyStructSequence_Field* own;
     PyStructSequence_Desc desc;
+    PyTypeObject* type;
+    PyObject* names = NULL;
     int k;
     if (made >= 64) {
         PyErr_SetString(PyExc_RuntimeError, "too many multi-output functions");
@@ -593,7 +595,23 @@ static PyTypeObject* result_type(const char* robot, const FunctionInfo* f) {
     desc.doc = f->doc;
     desc.fields = own;
     desc.n_in_sequence = f->n_out;
-    return PyStructSequence_NewType(&desc);
+    type = PyStructSequence_NewType(&desc);
+    if (type == NULL) return NULL;
+    /* _fields, as collections.namedtuple has: callers read the field names from it */
+    names = PyTuple_New(f->n_out);
+    if (names == NULL) goto fail;
+    for (k = 0; k < f->n_out; ++k) {
+        PyObject* name = PyUnicode_FromString(f->out_names[k]);
+        if (name == NULL) goto fail;
+        PyTuple_SET_ITEM(names, k, name);
+    }
+    if (PyObject_SetAttrString((PyObject*)type, "_fields", names) < 0) goto fail;
+    Py_DECREF(names);
+    return type;
+fail:
+    Py_XDECREF(names);
+    Py_DECREF(type);
+    return NULL;
 }
 
 static PyObject* robotgen_init_module(PyModuleDef* def, const FunctionInfo* table, int count,
