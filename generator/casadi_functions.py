@@ -17,6 +17,7 @@ from . import joint_law
 from .derive import Dynamics
 from .errors import BuildError
 from .functions import FUNCTIONS, FunctionDef
+from .program import Backend, UnsupportedExpression, power_by_products, walk
 
 ARITHMETIC_OPS = {
     ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_DIV, ca.OP_NEG, ca.OP_SQ, ca.OP_SQRT, ca.OP_SIN,
@@ -46,38 +47,15 @@ def count_operations(f: ca.Function) -> int:
     return sum(1 for k in range(f.n_instructions()) if f.instruction_id(k) in ARITHMETIC_OPS)
 
 
+CASADI = Backend("casadi", number=ca.SX, add=lambda a, b: a + b, mul=lambda a, b: a * b,
+                 power=power_by_products, sqrt=ca.sqrt, sin=ca.sin, cos=ca.cos)
+
+
 def _translate(expr: sp.Basic, env: dict[sp.Symbol, ca.SX]) -> ca.SX:
-    if expr.is_Symbol:
-        return env[expr]
-    if expr.is_Number:
-        return ca.SX(float(expr))
-    args = [_translate(a, env) for a in expr.args]
-    if expr.is_Add:
-        out = args[0]
-        for a in args[1:]:
-            out = out + a
-        return out
-    if expr.is_Mul:
-        out = args[0]
-        for a in args[1:]:
-            out = out * a
-        return out
-    if expr.is_Pow:
-        e = expr.args[1]
-        if e == 2:
-            return args[0] * args[0]
-        if e == -1:
-            return 1 / args[0]
-        if e == sp.Rational(1, 2):
-            return ca.sqrt(args[0])
-        if e.is_Integer:
-            return args[0] ** int(e)
-        raise BuildError(f"unexpected power {expr} in the derivation")
-    if isinstance(expr, sp.sin):
-        return ca.sin(args[0])
-    if isinstance(expr, sp.cos):
-        return ca.cos(args[0])
-    raise BuildError(f"unexpected expression type {type(expr).__name__} in the derivation: {expr}")
+    try:
+        return walk(expr, env, CASADI)
+    except UnsupportedExpression as exc:
+        raise BuildError(str(exc)) from None
 
 
 def _cholesky_solve(A: ca.SX, b: ca.SX) -> ca.SX:

@@ -23,6 +23,13 @@ from .finite_diff import DEFAULT_STEP, directional, jacobian, relative_error
 from .reference import ReferenceModel
 
 
+# What a row is evidence of. "independent": against a reference computed from the description
+# alone (reference.py; it shares only the parsed description and transforms.steps_matrix with
+# the derivation). "structure": a property every correct result has. "consistency": two emitted
+# forms of the same derivation agree (they catch emission bugs, not derivation bugs).
+EVIDENCE = ("independent", "structure", "consistency")
+
+
 @dataclass(frozen=True)
 class CheckRow:
     name: str
@@ -30,6 +37,7 @@ class CheckRow:
     error: float          # worst over the states
     tolerance: float
     detail: str = ""      # e.g. the smallest eigenvalue met
+    evidence: str = "independent"   # one of EVIDENCE
 
     @property
     def passed(self) -> bool:
@@ -53,10 +61,12 @@ class CheckReport:
         wwhat = max(len(r.what) for r in self.rows)
         lines = [f"check {self.robot}: {self.samples} random states (seed {self.seed}), "
                  f"finite-difference step {self.step:g}",
-                 f"{'quantity':<{width}}  {'against':<{wwhat}}  {'worst error':>11}  {'tolerance':>9}  result",
-                 "-" * (width + wwhat + 38)]
+                 f"{'quantity':<{width}}  {'against':<{wwhat}}  {'evidence':<11}  {'worst error':>11}  "
+                 f"{'tolerance':>9}  result",
+                 "-" * (width + wwhat + 51)]
         for r in self.rows:
-            lines.append(f"{r.name:<{width}}  {r.what:<{wwhat}}  {r.error:11.2e}  {r.tolerance:9.0e}  "
+            lines.append(f"{r.name:<{width}}  {r.what:<{wwhat}}  {r.evidence:<11}  {r.error:11.2e}  "
+                         f"{r.tolerance:9.0e}  "
                          f"{'pass' if r.passed else 'FAIL'}{'  (' + r.detail + ')' if r.detail else ''}")
         failed = sum(not r.passed for r in self.rows)
         lines.append(f"{len(self.rows) - failed} passed, {failed} failed")
@@ -110,11 +120,7 @@ def run(model: Any, chain: Chain, samples: int = 20, seed: int = 0,
         worst[key] = max(worst.get(key, 0.0), err if np.isfinite(err) else np.inf)
 
     npm = model.numpy
-    try:
-        import casadi  # noqa: F401
-        cas = {name: model.casadi(name) for name in ("M", "C", "G", "J", "Jdot", "fk")}
-    except ImportError:
-        cas = None
+    cas = {name: model.casadi(name) for name in ("M", "C", "G", "J", "Jdot", "fk")}
     rng = np.random.default_rng(seed + 1)
     eig_min = np.inf
     for q, qd in states:
@@ -152,9 +158,8 @@ def run(model: Any, chain: Chain, samples: int = 20, seed: int = 0,
         args = {"M": (q,), "C": (q, qd), "G": (q,), "J": (q,), "Jdot": (q, qd), "fk": (q,)}
         record("C library = NumPy module",
                max(relative_error(v, getattr(npm, k)(*args[k])) for k, v in ours.items()))
-        if cas is not None:
-            record("C library = CasADi Function",
-                   max(relative_error(v, np.array(cas[k](*args[k])).reshape(v.shape)) for k, v in ours.items()))
+        record("C library = CasADi Function",
+               max(relative_error(v, np.array(cas[k](*args[k])).reshape(v.shape)) for k, v in ours.items()))
         qdd = rng.uniform(-1, 1, n)
         tau = model.inverse_dynamics(q, qd, qdd)
         tau_ref = joint_law.inverse_dynamics(M @ qdd + C @ qd + G, qdd, qd, armature, viscous, coulomb,
@@ -163,24 +168,25 @@ def run(model: Any, chain: Chain, samples: int = 20, seed: int = 0,
         record("forward dynamics", relative_error(model.forward_dynamics(q, qd, tau), qdd))
 
     spec = [
-        ("fk", "numeric product of link transforms", 1e-12),
-        ("J", "differences of fk (position, orientation)", 1e-9),
-        ("Jdot", "differences of J along qd", 1e-9),
-        ("G", "differences of the potential energy", 1e-9),
-        ("M", "kinetic energy of differenced link poses", 1e-9),
-        ("M symmetric", "|M - M^T|", 1e-12),
-        ("M positive definite", "smallest eigenvalue of M + armature > 0", 0.0),
-        ("C qd", "Euler-Lagrange: Mdot qd - dT/dq", 1e-8),
-        ("C Christoffel", "Christoffel symbols of differenced M", 1e-9),
-        ("Mdot - 2C skew", "|S + S^T|, S = Mdot - 2C", 1e-9),
-        ("C library = NumPy module", "generated NumPy module", 1e-12),
-        ("C library = CasADi Function", "serialized CasADi Functions", 1e-12),
-        ("inverse dynamics", "(M + armature) qdd + C qd + G + friction", 1e-12),
-        ("forward dynamics", "inverse of inverse dynamics", 1e-9),
+        ("fk", "numeric product of link transforms", 1e-12, "independent"),
+        ("J", "differences of fk (position, orientation)", 1e-9, "independent"),
+        ("Jdot", "differences of J along qd", 1e-9, "independent"),
+        ("G", "differences of the potential energy", 1e-9, "independent"),
+        ("M", "kinetic energy of differenced link poses", 1e-9, "independent"),
+        ("M symmetric", "|M - M^T|", 1e-12, "structure"),
+        ("M positive definite", "smallest eigenvalue of M + armature > 0", 0.0, "structure"),
+        ("C qd", "Euler-Lagrange: Mdot qd - dT/dq", 1e-8, "independent"),
+        ("C Christoffel", "Christoffel symbols of differenced M", 1e-9, "independent"),
+        ("Mdot - 2C skew", "|S + S^T|, S = Mdot - 2C", 1e-9, "structure"),
+        ("C library = NumPy module", "generated NumPy module", 1e-12, "consistency"),
+        ("C library = CasADi Function", "serialized CasADi Functions", 1e-12, "consistency"),
+        ("inverse dynamics", "Newton-Euler vs (M + armature) qdd + C qd + G + friction", 1e-12,
+         "consistency"),
+        ("forward dynamics", "inverse of inverse dynamics", 1e-9, "consistency"),
     ]
     details = {"M positive definite": f"smallest eigenvalue {eig_min:.3g}"}
-    rows = tuple(CheckRow(name, what, worst[name], tol, details.get(name, ""))
-                 for name, what, tol in spec if name in worst)
+    rows = tuple(CheckRow(name, what, worst[name], tol, details.get(name, ""), evidence)
+                 for name, what, tol, evidence in spec if name in worst)
     return CheckReport(chain.name, samples, seed, step, rows)
 
 

@@ -131,10 +131,6 @@ def dot(a: sp.Matrix, b: sp.Matrix) -> sp.Expr:
     return sum((x * y for x, y in zip(a, b)), sp.Integer(0))
 
 
-def is_zero_vec(v: sp.Matrix) -> bool:
-    return all(x == 0 for x in v)
-
-
 # ---------------------------------------------------------------------------------------------
 # Kinematics
 

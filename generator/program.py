@@ -11,7 +11,7 @@ done, and the emitters (CasADi, LaTeX) walk it in order.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 import sympy as sp
 
@@ -88,8 +88,69 @@ def is_trivial(expr: sp.Expr) -> bool:
     return False
 
 
-def count_operations(program: Program, outputs: Sequence[sp.Expr]) -> int:
-    """Arithmetic operations of the sub-program that ``outputs`` need (SymPy's count_ops)."""
-    sub = program.used_by(outputs)
-    total = sum(int(sp.count_ops(expr)) for _, expr in sub.assignments)
-    return total + sum(int(sp.count_ops(e)) for e in outputs)
+# ---------------------------------------------------------------------------------------------
+# One walker over the derivation's expression types; a backend is a table of operations.
+
+
+@dataclass(frozen=True)
+class Backend:
+    """The operations a backend provides for the node types the derivation produces.
+
+    number(x: float); add(a, b); mul(a, b); power(base, k) for an integer k; sqrt(a); sin(a);
+    cos(a). The walker handles the rest, so every backend accepts exactly the same expressions.
+    """
+
+    name: str
+    number: Callable[[float], Any]
+    add: Callable[[Any, Any], Any]
+    mul: Callable[[Any, Any], Any]
+    power: Callable[[Any, int], Any]
+    sqrt: Callable[[Any], Any]
+    sin: Callable[[Any], Any]
+    cos: Callable[[Any], Any]
+
+
+class UnsupportedExpression(ValueError):
+    """An expression outside the derivation's node types (a bug in the derivation)."""
+
+
+def walk(expr: sp.Basic, env: dict[sp.Symbol, Any], backend: Backend) -> Any:
+    """The value of ``expr`` in ``backend``, symbols looked up in ``env``.
+
+    Node types: symbols, numbers, +, *, integer powers, the square root (power 1/2), sin, cos;
+    anything else raises UnsupportedExpression.
+    """
+    if expr.is_Symbol:
+        return env[expr]
+    if expr.is_Number:
+        return backend.number(float(expr))
+    if expr.is_Pow:
+        base, exponent = expr.args
+        value = walk(base, env, backend)
+        if exponent.is_Integer:
+            return backend.power(value, int(exponent))
+        if exponent == sp.Rational(1, 2):
+            return backend.sqrt(value)
+        raise UnsupportedExpression(f"unexpected power {expr} in the derivation")
+    args = [walk(a, env, backend) for a in expr.args]
+    if expr.is_Add or expr.is_Mul:
+        combine = backend.add if expr.is_Add else backend.mul
+        out = args[0]
+        for a in args[1:]:
+            out = combine(out, a)
+        return out
+    if isinstance(expr, sp.sin):
+        return backend.sin(args[0])
+    if isinstance(expr, sp.cos):
+        return backend.cos(args[0])
+    raise UnsupportedExpression(f"unexpected expression type {type(expr).__name__} in the "
+                                f"derivation: {expr}")
+
+
+def power_by_products(base: Any, k: int) -> Any:
+    """Integer powers as the derivation produces them: squares by a product, -1 by a division."""
+    if k == 2:
+        return base * base
+    if k == -1:
+        return 1 / base
+    return base ** k

@@ -3,7 +3,7 @@
 This module deliberately does NOT import anything from the package under test
 (`generator`).  It reads a robot description (the YAML schema of robots/README.md,
 DH or URDF kind, or a bare .urdf file) on its own and builds a Pinocchio model of
-the same serial chain, following the conventions of DESIGN.md:
+the same serial chain, following the conventions of docs/conventions.md:
 
 * q in chain order base -> tip; revolute in rad, prismatic in m; continuous joints
   are plain angles (the oracle maps them to Pinocchio's (cos, sin) internally).

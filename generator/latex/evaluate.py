@@ -9,32 +9,22 @@ import numpy as np
 import sympy as sp
 
 from ..errors import BuildError
+from ..program import Backend, UnsupportedExpression, power_by_products, walk
 
 if TYPE_CHECKING:
     from .context import Context
 
 
+NUMPY = Backend("numpy", number=float, add=lambda a, b: a + b, mul=lambda a, b: a * b,
+                power=power_by_products, sqrt=np.sqrt, sin=np.sin, cos=np.cos)
+
+
 def evaluate_expr(expr: sp.Expr, env: dict[sp.Symbol, Any]) -> Any:
-    """Evaluate an expression of the derivation's node types (numbers, +, *, powers, sin, cos)."""
-    if expr.is_Symbol:
-        return env[expr]
-    if expr.is_Number:
-        return float(expr)
-    args = [evaluate_expr(a, env) for a in expr.args]
-    if expr.is_Add:
-        return sum(args[1:], args[0])
-    if expr.is_Mul:
-        out = args[0]
-        for a in args[1:]:
-            out = out * a
-        return out
-    if expr.is_Pow:
-        return args[0] ** args[1]
-    if isinstance(expr, sp.sin):
-        return np.sin(args[0])
-    if isinstance(expr, sp.cos):
-        return np.cos(args[0])
-    raise BuildError(f"cannot evaluate {type(expr).__name__} in {expr}")
+    """Evaluate an expression of the derivation's node types (program.walk) with numpy."""
+    try:
+        return walk(expr, env, NUMPY)
+    except UnsupportedExpression as exc:
+        raise BuildError(f"cannot evaluate: {exc}") from None
 
 
 def evaluate_program(assignments: Iterable[tuple[sp.Symbol, sp.Expr]], env: dict) -> dict:
