@@ -1,0 +1,297 @@
+"""MJCF (MuJoCo's XML) -> :class:`Chain`, through the ``mujoco`` package (optional extra).
+
+The file is compiled by MuJoCo itself (includes, defaults, angle units, inertia from geoms,
+``fullinertia``/``diaginertia`` with ``quat``), and the chain is read from the compiled model:
+body_pos/body_quat, jnt_pos/jnt_axis, body_mass/body_ipos/body_iquat/body_inertia,
+dof_armature/dof_damping/dof_frictionloss, jnt_range and actuator force ranges.
+
+Same rules as the URDF reader: the chain runs from ``base`` (default ``world``) down to ``tip``
+(default the single leaf body below the base); bodies on the path without joints are fixed
+transforms; bodies that hang off the chain are merged rigidly into the chain link they hang from,
+with their own joints frozen at MuJoCo's reference configuration qpos0 (the pose the file is
+written in: 0 unless a joint sets ``ref``); bodies fixed to the base, and everything above it,
+do not enter. A body with several hinge/slide joints gives one chain joint each (massless links
+in between, MuJoCo's order). The link frame of a chain body is its MuJoCo body frame.
+
+q_i is MuJoCo's qpos of the joint (so a joint ``ref`` is honoured: the body is where the file puts
+it at q = ref). Gravity is ``<option gravity>`` (zero when the gravity flag is disabled),
+rotated into the base body's frame at qpos0.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .description import INF, Chain, Inertial, Joint, check_chain, check_inertial
+from .errors import DescriptionError, GeneratorError
+from .transforms import Step, xyz_rpy_steps
+from .urdf import merge
+from .urdf_writer import rpy_from_matrix
+
+EXTRA_HINT = "pip install robot-dyngen[mujoco]"
+
+
+class OptionalDependencyError(GeneratorError, ImportError):
+    """An optional extra (mujoco, xacro) is needed for what was asked and is not installed."""
+
+
+def _mujoco():
+    try:
+        import mujoco
+    except ImportError:
+        raise OptionalDependencyError(
+            f"reading MJCF files needs the 'mujoco' package: {EXTRA_HINT}") from None
+    return mujoco
+
+
+def compile_model(path: Path):
+    """MuJoCo's compiled model (mujoco.MjModel) of an MJCF file; errors name the file."""
+    mujoco = _mujoco()
+    path = Path(path)
+    if not path.is_file():
+        raise DescriptionError(path, None, "no such MJCF file")
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as exc:   # MuJoCo's compiler and XML errors
+        text = " ".join(str(exc).split())
+        raise DescriptionError(path, None, f"MuJoCo cannot compile this MJCF file: {text:.400}") from None
+
+
+def _name(model, kind: str, i: int) -> str:
+    obj = model.body(i) if kind == "body" else model.joint(i)
+    return obj.name or f"{kind}{i}"
+
+
+def _quat_matrix(quat) -> np.ndarray:
+    w, x, y, z = (float(v) for v in quat)
+    norm = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / norm, x / norm, y / norm, z / norm
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def _pose(pos, quat) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, :3] = _quat_matrix(quat)
+    T[:3, 3] = pos
+    return T
+
+
+def matrix_steps(T: np.ndarray) -> tuple[Step, ...]:
+    """Steps (translation, then URDF rpy) of a 4x4 rigid transform."""
+    return xyz_rpy_steps(T[:3, 3], rpy_from_matrix(T[:3, :3]))
+
+
+def _translation(v) -> tuple[Step, ...]:
+    return tuple(Step(k, float(x)) for k, x in zip(("tx", "ty", "tz"), v) if x != 0.0)
+
+
+def _rotation_about(axis: np.ndarray, angle: float) -> tuple[Step, ...]:
+    """Steps of a rotation by ``angle`` [rad] about a unit axis (one step for +-x, y, z)."""
+    if angle == 0.0:
+        return ()
+    for k, name in enumerate(("rx", "ry", "rz")):
+        if abs(axis[k]) == 1.0:
+            return (Step(name, float(axis[k]) * angle),)
+    from .transforms import axis_angle_matrix
+    T = np.eye(4)
+    T[:3, :3] = axis_angle_matrix(axis, angle)
+    return matrix_steps(T)
+
+
+def _inertial(model, b: int) -> Inertial:
+    """Body b's mass properties in its body frame (principal inertia rotated by body_iquat)."""
+    R = _quat_matrix(model.body_iquat[b])
+    t = R @ np.diag(model.body_inertia[b]) @ R.T
+    t = (t + t.T) / 2
+    return Inertial(float(model.body_mass[b]), tuple(float(v) for v in model.body_ipos[b]),
+                    (float(t[0, 0]), float(t[0, 1]), float(t[0, 2]), float(t[1, 1]),
+                     float(t[1, 2]), float(t[2, 2])))
+
+
+def _effort(model, j: int) -> float:
+    """Largest joint torque [N m] or force [N] the file allows, INF when it sets none.
+
+    jnt_actfrcrange (``actuatorfrcrange``) bounds the joint directly; otherwise the actuators on
+    the joint: |gear| * max|forcerange| each, or for a plain motor |gear| * gain * max|ctrlrange|.
+    """
+    mujoco = _mujoco()
+    effort = INF
+    if model.jnt_actfrclimited[j]:
+        effort = float(np.max(np.abs(model.jnt_actfrcrange[j])))
+    total, any_actuator = 0.0, False
+    for a in range(model.nu):
+        if int(model.actuator_trntype[a]) != int(mujoco.mjtTrn.mjTRN_JOINT) or model.actuator_trnid[a, 0] != j:
+            continue
+        any_actuator = True
+        gear = abs(float(model.actuator_gear[a, 0]))
+        motor = (int(model.actuator_gaintype[a]) == int(mujoco.mjtGain.mjGAIN_FIXED)
+                 and int(model.actuator_biastype[a]) == int(mujoco.mjtBias.mjBIAS_NONE)
+                 and int(model.actuator_dyntype[a]) == int(mujoco.mjtDyn.mjDYN_NONE))
+        if model.actuator_forcelimited[a]:
+            total += gear * float(np.max(np.abs(model.actuator_forcerange[a])))
+        elif motor and model.actuator_ctrllimited[a]:
+            total += gear * abs(float(model.actuator_gainprm[a, 0])) * float(
+                np.max(np.abs(model.actuator_ctrlrange[a])))
+        else:
+            total = INF
+    if any_actuator:
+        effort = min(effort, total)
+    return effort
+
+
+def _select(model, src: Path, base: str | None, tip: str | None) -> list[int]:
+    """Body ids on the path from base (first) to tip (last)."""
+    names = {_name(model, "body", b): b for b in range(model.nbody)}
+    children: dict[int, list[int]] = {b: [] for b in range(model.nbody)}
+    for b in range(1, model.nbody):
+        children[int(model.body_parentid[b])].append(b)
+    base = base or "world"
+    if base not in names:
+        raise DescriptionError(src, "base", f"unknown base body {base!r}; bodies are: "
+                               f"{', '.join(sorted(names))}")
+    b0 = names[base]
+    if tip is None:
+        leaves, stack = [], [b0]
+        while stack:
+            cur = stack.pop()
+            stack.extend(children[cur])
+            if not children[cur]:
+                leaves.append(_name(model, "body", cur))
+        if len(leaves) != 1:
+            raise DescriptionError(src, "tip", f"several leaf bodies below {base!r}: "
+                                   f"{', '.join(sorted(leaves))}; choose one with --tip / 'tip:'")
+        tip = leaves[0]
+    if tip not in names:
+        raise DescriptionError(src, "tip", f"unknown tip body {tip!r}; bodies are: "
+                               f"{', '.join(sorted(names))}")
+    path, cur = [], names[tip]
+    while cur != b0:
+        if cur == 0:
+            raise DescriptionError(src, "tip", f"no path from base body {base!r} down to tip body "
+                                   f"{tip!r} (is {tip!r} below {base!r}?)")
+        path.append(cur)
+        cur = int(model.body_parentid[cur])
+    return [b0] + path[::-1]
+
+
+def _chain_joints(model, src: Path, path: list[int]):
+    """Chain joints, the body each moves, and the tool steps, walking the path base -> tip."""
+    mujoco = _mujoco()
+    hinge, slide = int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)
+    joints: list[Joint] = []
+    owners: list[tuple[int, bool]] = []        # (body, last joint of that body)
+    pending: tuple[Step, ...] = ()
+    springs: list[str] = []
+    for b in path[1:]:
+        pending = pending + matrix_steps(_pose(model.body_pos[b], model.body_quat[b]))
+        first, count = int(model.body_jntadr[b]), int(model.body_jntnum[b])
+        for j in range(first, first + count):
+            jname = _name(model, "joint", j)
+            jtype = int(model.jnt_type[j])
+            if jtype not in (hinge, slide):
+                kind = "free" if jtype == int(mujoco.mjtJoint.mjJNT_FREE) else "ball"
+                raise DescriptionError(src, f"joint[{jname}]@type", f"{kind} joints on the chain "
+                                       "are not supported; valid chain joints: hinge, slide (choose "
+                                       "a base below it with --base)")
+            axis = np.array(model.jnt_axis[j], dtype=float)
+            axis = axis / np.linalg.norm(axis)
+            ref = float(model.qpos0[model.jnt_qposadr[j]])
+            d = int(model.jnt_dofadr[j])
+            limited = bool(model.jnt_limited[j])
+            common = dict(
+                name=jname, axis=tuple(float(v) for v in axis),
+                lower=float(model.jnt_range[j, 0]) if limited else -INF,
+                upper=float(model.jnt_range[j, 1]) if limited else INF,
+                effort=_effort(model, j), armature=float(model.dof_armature[d]),
+                viscous=float(model.dof_damping[d]), coulomb=float(model.dof_frictionloss[d]))
+            if jtype == hinge:
+                anchor = np.array(model.jnt_pos[j], dtype=float)
+                joints.append(Joint(kind="revolute", origin=pending + _translation(anchor)
+                                    + _rotation_about(axis, -ref), post=_translation(-anchor),
+                                    **common))  # type: ignore[arg-type]
+            else:
+                joints.append(Joint(kind="prismatic", origin=pending + _translation(-ref * axis),
+                                    **common))  # type: ignore[arg-type]
+            owners.append((b, j == first + count - 1))
+            if model.jnt_stiffness[j] != 0:
+                springs.append(jname)
+            pending = ()
+    if not joints:
+        raise DescriptionError(src, "tip", f"no hinge or slide joint between "
+                               f"{_name(model, 'body', path[0])!r} and {_name(model, 'body', path[-1])!r}")
+    return joints, owners, pending, springs
+
+
+def _link_inertials(model, src: Path, owners: list[tuple[int, bool]], mode: str) -> list[Inertial]:
+    """Each chain body with the subtree hanging from it (cut at the next chain body), merged."""
+    children: dict[int, list[int]] = {b: [] for b in range(model.nbody)}
+    for b in range(1, model.nbody):
+        children[int(model.body_parentid[b])].append(b)
+    chain_bodies = {b for b, _ in owners}
+    out: list[Inertial] = []
+    for b, last in owners:
+        if not last:
+            out.append(Inertial())
+            continue
+        parts, stack = [], [(b, np.eye(4))]
+        while stack:
+            cur, T = stack.pop()
+            inertial = _inertial(model, cur)
+            if inertial.mass > 0 or np.any(inertial.tensor()):
+                parts.append((T, check_inertial(inertial, src, f"body[{_name(model, 'body', cur)}]"
+                                                "/inertial", mode)))
+            for c in children[cur]:
+                if c not in chain_bodies:
+                    stack.append((c, T @ _pose(model.body_pos[c], model.body_quat[c])))
+        out.append(merge(parts) if parts else Inertial())
+    return out
+
+
+def _gravity(model, base_body: int) -> tuple[float, float, float]:
+    """<option gravity> in the base body's frame at qpos0 [m/s^2] (zero if disabled)."""
+    mujoco = _mujoco()
+    if int(model.opt.disableflags) & int(mujoco.mjtDisableBit.mjDSBL_GRAVITY):
+        return (0.0, 0.0, 0.0)
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    R = np.array(data.xmat[base_body]).reshape(3, 3)
+    g = R.T @ np.array(model.opt.gravity, dtype=float)
+    return tuple(float(v) + 0.0 for v in g)  # type: ignore[return-value]
+
+
+def chain_from_mjcf(path: Path, name: str, base: str | None = None, tip: str | None = None,
+                    gravity: tuple[float, float, float] | None = None,
+                    inertia_check: str = "strict") -> Chain:
+    """Cut the serial chain base -> tip out of an MJCF file (see the module docstring).
+
+    path: the .xml file; name: the robot name (a valid identifier, checked by the caller);
+    base, tip: body names (default ``world`` and the single leaf below it); gravity: in the base
+    frame [m/s^2], default the file's ``<option gravity>``. Kind "urdf" (a tree cut into a chain);
+    ``info`` records the origin.
+    """
+    mujoco = _mujoco()
+    src = Path(path)
+    model = compile_model(src)
+    path_bodies = _select(model, src, base, tip)
+    joints, owners, tool, springs = _chain_joints(model, src, path_bodies)
+    inertials = _link_inertials(model, src, owners, inertia_check)
+    link_names = [_name(model, "body", b) if last else f"{_name(model, 'body', b)}.{joints[k].name}"
+                  for k, (b, last) in enumerate(owners)]
+    info = [("source", f"MJCF {src.name}, compiled by mujoco {mujoco.__version__}; joints off "
+             "the chain frozen at qpos0")]
+    if springs:
+        info.append(("ignored", f"joint springs (stiffness) of {', '.join(springs)}"))
+    chain = Chain(name=name, kind="urdf", joints=tuple(joints), links=tuple(inertials),
+                  tool=tool, gravity=gravity if gravity is not None else _gravity(model, path_bodies[0]),
+                  base_link=_name(model, "body", path_bodies[0]),
+                  tip_link=_name(model, "body", path_bodies[-1]), link_names=tuple(link_names),
+                  source=str(src), info=tuple(info))
+    return check_chain(chain)
+
+
+__all__ = ["chain_from_mjcf", "compile_model", "OptionalDependencyError"]
