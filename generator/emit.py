@@ -1,7 +1,7 @@
 """Stage 3b: CasADi Functions -> the files of a build folder, compiled, moved into place whole.
 
 Writes, into a temporary folder that is moved into place only when everything succeeded:
-  <robot>.c, <robot>.h        CasADi-generated C (one function per quantity)
+  <robot>_<name>.c/.h         CasADi-generated C, one file per function; <robot>.h includes all
   <robot>_wrap.c              plain entry points <robot>_<name>_eval / _batch (templates/)
   lib<robot>.so               the two compiled (for C users and the ctypes fallback)
   <robot>_pyext.c             CPython extension table (templates/), with robotgen_pyext.h
@@ -46,45 +46,63 @@ def extension_names(robot: str, tag: str) -> tuple[str, str]:
     return module, module + ".so"
 
 
-def write_c(chain: Chain, specs: dict[str, FunctionSpec], folder: Path, banner: str) -> None:
-    """<robot>.c and <robot>.h from CasADi's code generator, with the escaped banner on top."""
+def write_c(chain: Chain, specs: dict[str, FunctionSpec], folder: Path, banner: str) -> list[str]:
+    """One C file per function (<robot>_<name>.c, CasADi's code generator) and <robot>.h that
+    declares them all; returns the C file names. Separate translation units compile in parallel,
+    and gcc's optimiser is superlinear in the size of one function, so this compiles faster than
+    one large file."""
     import casadi as ca
     robot = chain.name
-    cg = ca.CodeGenerator(f"{robot}.c", {"with_header": True})
-    for spec in specs.values():
+    comment = f"/* {escape.c_comment(banner)} */\n"
+    sources, headers = [], []
+    for name, spec in specs.items():
+        stem = f"{robot}_{name}"
+        cg = ca.CodeGenerator(f"{stem}.c", {"with_header": True})
         cg.add(spec.function)
-    cg.generate(str(folder) + os.sep)
-    for name in (f"{robot}.c", f"{robot}.h"):
-        path = folder / name
-        path.write_text(f"/* {escape.c_comment(banner)} */\n" + path.read_text())
+        cg.generate(str(folder) + os.sep)
+        for file in (f"{stem}.c", f"{stem}.h"):
+            path = folder / file
+            path.write_text(comment + path.read_text())
+        sources.append(f"{stem}.c")
+        headers.append(f"{stem}.h")
+    guard = f"{robot.upper()}_CASADI_H"
+    includes = "".join(f'#include "{h}"\n' for h in headers)
+    (folder / f"{robot}.h").write_text(f"{comment}#ifndef {guard}\n#define {guard}\n{includes}"
+                                       f"#endif\n")
+    return sources + headers + [f"{robot}.h"]
 
 
-def compile_library(robot: str, folder: Path, extension: str | None = None,
+def compile_library(robot: str, folder: Path, sources: list[str], extension: str | None = None,
                     python_includes: list[str] | None = None) -> Path:
     """Compile lib<robot>.so and, when ``extension`` names a file, the CPython extension.
 
-    <robot>.c (the large file) is compiled once to an object shared by both libraries, while the
-    two small wrappers compile beside it on the other core.
+    ``sources``: the generated function files (<robot>_<name>.c); each is compiled once to an
+    object shared by both libraries, all of them and the two wrappers in parallel.
     """
     cc, flags = toolchain.compiler(), toolchain.cflags()
     lib = folder / f"lib{robot}.so"
-    obj = {name: folder / f"{name}.o" for name in (robot, f"{robot}_wrap", f"{robot}_pyext")}
-    sources = [robot, f"{robot}_wrap"] + ([f"{robot}_pyext"] if extension else [])
+    units = [Path(s).stem for s in sources] + [f"{robot}_wrap"]
+    if extension:
+        units.append(f"{robot}_pyext")
+    obj = {name: folder / f"{name}.o" for name in units}
     compiles = []
-    for name in sources:
+    for name in units:
         extra = []
         if name == f"{robot}_pyext":
             extra = ["-pthread", "-fvisibility=hidden", "-Wall", f"-I{folder}"]
             extra += [f"-I{d}" for d in python_includes or []]
         compiles.append([cc, *flags, "-fPIC", *extra, "-c", "-o", str(obj[name]),
                          str(folder / f"{name}.c")])
+    # the largest files first, so that the last compiler to finish started early
+    compiles.sort(key=lambda cmd: -os.path.getsize(cmd[-1]))
     toolchain.run_all(compiles, robot)
+    functions = [str(obj[Path(s).stem]) for s in sources]
     # -Bsymbolic: each library calls its own copy of <robot>_M etc., never another build's.
-    links = [[cc, *flags, "-shared", "-Wl,-Bsymbolic", "-o", str(lib), str(obj[robot]),
+    links = [[cc, *flags, "-shared", "-Wl,-Bsymbolic", "-o", str(lib), *functions,
               str(obj[f"{robot}_wrap"]), "-lm"]]
     if extension:
         links.append([cc, *flags, "-shared", "-pthread", "-Wl,-Bsymbolic", "-o",
-                      str(folder / extension), str(obj[robot]), str(obj[f"{robot}_pyext"]), "-lm"])
+                      str(folder / extension), *functions, str(obj[f"{robot}_pyext"]), "-lm"])
     toolchain.run_all(links, robot)
     for path in obj.values():
         path.unlink(missing_ok=True)
@@ -132,12 +150,13 @@ def write_build(chain: Chain, specs: dict[str, FunctionSpec], target: Path, key:
         t = time.perf_counter()
         command = manifest_mod.command_for(request)
         banner = render.banner(chain, command)
-        write_c(chain, specs, tmp, banner)
+        c_files = write_c(chain, specs, tmp, banner)
+        sources = [f for f in c_files if f.endswith(".c")]
         includes, missing = toolchain.python_headers()
         extension: dict[str, str] | None = None
         module = tag = ""
         if missing is None:
-            tag = build_tag(key, (tmp / f"{robot}.c").read_text())
+            tag = build_tag(key, "".join((tmp / f).read_text() for f in sources))
             module, filename = extension_names(robot, tag)
             extension = {"module": module, "file": filename, "tag": tag}
             shutil.copyfile(CSRC / PYEXT_HEADER, tmp / PYEXT_HEADER)
@@ -145,7 +164,7 @@ def write_build(chain: Chain, specs: dict[str, FunctionSpec], target: Path, key:
             say(f"emit: no Python extension ({missing}); calls from Python will use ctypes")
         ctx = render.context(chain, specs, command,
                              key["description_hash"], module, tag)
-        files = [f"{robot}.c", f"{robot}.h"] + render.render_all(ctx, tmp, extension is not None)
+        files = c_files + render.render_all(ctx, tmp, extension is not None)
         (tmp / "casadi").mkdir()
         for name, spec in specs.items():
             spec.function.save(str(tmp / "casadi" / f"{name}.casadi"))
@@ -153,7 +172,7 @@ def write_build(chain: Chain, specs: dict[str, FunctionSpec], target: Path, key:
         timings["emit"] = time.perf_counter() - t
         say(f"emit: C, NumPy and CasADi files written ({timings['emit']:.2f} s)")
         t = time.perf_counter()
-        compile_library(robot, tmp, extension["file"] if extension else None, includes)
+        compile_library(robot, tmp, sources, extension["file"] if extension else None, includes)
         timings["compile"] = time.perf_counter() - t
         files.append(f"lib{robot}.so")
         if extension:

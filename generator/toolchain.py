@@ -131,20 +131,37 @@ def toolchain_record() -> dict[str, str]:
     return {"cc_version": compiler_version(), "cflags": " ".join(cflags())}
 
 
+def jobs() -> int:
+    """How many compilers run at once: $ROBOTGEN_JOBS, else one per CPU this process may use."""
+    env = os.environ.get("ROBOTGEN_JOBS", "")
+    if env.isdigit() and int(env) > 0:
+        return int(env)
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
 def run_all(commands: list[list[str]], what: str) -> None:
-    """Run compiler commands concurrently; BuildError with the first failure's output.
+    """Run compiler commands, jobs() at a time, in the order given (put the largest first);
+    BuildError with the first failure's output.
 
     Each runs under _reaper.py, in a process group that is killed when this process dies (even
     by kill -9) or when this call is interrupted.
     """
-    procs: list[tuple[list[str], subprocess.Popen[str]]] = []
     wrap = [sys.executable, "-I", "-S", str(_REAPER), str(os.getpid()), "--"]
+    pending = list(commands)
+    running: list[tuple[list[str], subprocess.Popen[str]]] = []
+    failures: list[tuple[list[str], str]] = []
     try:
-        for cmd in commands:
-            procs.append((cmd, subprocess.Popen(wrap + cmd, stdout=subprocess.PIPE,
-                                                stderr=subprocess.PIPE, text=True)))
-        failures = []
-        for cmd, p in procs:
+        while pending or running:
+            while pending and len(running) < jobs() and not failures:
+                cmd = pending.pop(0)
+                running.append((cmd, subprocess.Popen(wrap + cmd, stdout=subprocess.PIPE,
+                                                      stderr=subprocess.PIPE, text=True)))
+            if not running:
+                break
+            cmd, p = running.pop(0)
             try:
                 _, err = p.communicate(timeout=COMPILE_TIMEOUT_S)
             except subprocess.TimeoutExpired:
@@ -155,10 +172,10 @@ def run_all(commands: list[list[str]], what: str) -> None:
             if p.returncode != 0:
                 failures.append((cmd, err))
     except BaseException as exc:
-        for _, p in procs:
+        for _, p in running:
             if p.poll() is None:
                 p.terminate()        # the reaper kills the compiler's whole process group
-        for _, p in procs:
+        for _, p in running:
             try:
                 p.wait(timeout=10)
             except subprocess.TimeoutExpired:

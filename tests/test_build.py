@@ -31,10 +31,11 @@ def test_artifacts_and_manifest(planar_copy: Path, tmp_path: Path):
     result = generator.generate(planar_copy, out=out, verbose=False)
     folder = out / "arm2"
     assert result.folder == folder and not result.reused
-    for name in ("arm2.c", "arm2.h", "arm2_wrap.c", "libarm2.so", "arm2_numpy.py", "manifest.json",
+    for name in ("arm2_M.c", "arm2_C.c", "arm2_all.c", "arm2.h", "arm2_wrap.c", "libarm2.so",
+                 "arm2_numpy.py", "manifest.json",
                  "casadi/M.casadi", "casadi/C.casadi", "casadi/all.casadi"):
         assert (folder / name).is_file(), name
-    for name in ("arm2.c", "arm2_wrap.c", "arm2_numpy.py"):
+    for name in ("arm2_M.c", "arm2.h", "arm2_wrap.c", "arm2_numpy.py"):
         head = (folder / name).read_text()[:400]
         assert "Do not edit" in head and "arm2.yaml" in head, name
     manifest = json.loads((folder / "manifest.json").read_text())

@@ -56,7 +56,7 @@ def test_text_fields_never_become_code(payload: str, tmp_path: Path, monkeypatch
     model = generator.load(path, out=tmp_path / "gen", verbose=False)
     _import_everything(model)
     assert not (tmp_path / "PWNED").exists()
-    for name in ("arm.c", "arm.h", "arm_wrap.c", "arm_numpy.py"):
+    for name in ("arm_M.c", "arm.h", "arm_M.h", "arm_wrap.c", "arm_numpy.py"):
         body = (model.folder / name).read_text()
         assert body.isascii(), name
         # the text appears only inside the one-line banner, escaped
