@@ -41,7 +41,8 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from .description import Chain
+from .description import Chain, Inertial
+from .parameters import LINK_PARAMETERS, link_parameters
 from .program import Program, ProgramBuilder
 from .transforms import Step, quarter_turns, steps_matrix
 
@@ -80,6 +81,13 @@ class _ParamFactory:
     def __init__(self, symbolic: bool) -> None:
         self.symbolic = symbolic
         self.values: dict[sp.Symbol, float] = {}
+
+    def standard(self, link: "Inertial", index: int) -> list[sp.Symbol]:
+        """The 10 standard parameters of a link as symbols ``m_i, mx_i, ..., Izz_i``
+        (parameters.py), zeros included, with their numeric values."""
+        syms = [sp.Symbol(f"{name}_{index}", real=True) for name in LINK_PARAMETERS]
+        self.values.update(zip(syms, (float(v) for v in link_parameters(link))))
+        return syms
 
     def value(self, x: float, name: str | None) -> sp.Expr:
         if not self.symbolic or name is None or x == 0.0:
@@ -282,8 +290,13 @@ class _SpatialInertia:
                                b.let_matrix(self.Ibar + other.Ibar))
 
 
-def dynamics(kin: Kinematics) -> Dynamics:
-    """M, C (Christoffel form) and G of the kinematics' chain; see the module docstring."""
+def dynamics(kin: Kinematics, standard_parameters: bool = False) -> Dynamics:
+    """M, C (Christoffel form) and G of the kinematics' chain; see the module docstring.
+
+    standard_parameters: every link inertial enters as its 10 standard parameters (m, h = m c
+    and the inertia about the link origin, parameters.py) as symbols, so that M, C, G and tau
+    are linear in them (the regressor's derivation, regressor.py).
+    """
     chain, n = kin.chain, kin.n
     b = ProgramBuilder(kin.program)
     pf = _ParamFactory(kin.parameters.symbolic)
@@ -293,33 +306,52 @@ def dynamics(kin: Kinematics) -> Dynamics:
     bodies, dbodies, momenta, coms, kinetic, potential = [], [], [], [], [], []
     for k, link in enumerate(chain.links):
         i1 = k + 1
-        m = pf.value(link.mass, f"m_{i1}")
-        com_l = sp.Matrix([pf.value(v, f"c_{i1}{ax}") for v, ax in zip(link.com, "xyz")])
-        ixx, ixy, ixz, iyy, iyz, izz = (pf.value(v, f"I_{i1}{nm}") for v, nm in
-                                        zip(link.inertia, ("xx", "xy", "xz", "yy", "yz", "zz")))
-        Ic = sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
         R, p = sp.Matrix(kin.R[k]), sp.Matrix(kin.p[k])
-        c = b.let_matrix(p + R * com_l)
-        coms.append(Mat(c))
-        RI = b.let_matrix((R * Ic).applyfunc(sp.expand))
-        Iw = _sym(b, RI * R.T)                                        # about the COM
-        h = b.let_matrix(m * c)
-        Ibar = _sym(b, Iw + m * (dot(c, c) * sp.eye(3) - c * c.T))    # about the origin
-        body = _SpatialInertia(m, h, Ibar)
-        bodies.append(body)
-        # Rate of change of the inertia (zero-mass spatial inertia): dh = m dc,
-        # dIbar = [w]x Iw - Iw [w]x + m (2 c.dc 1 - dc c^T - c dc^T).
         Vk = sp.Matrix(kin.V[k])
         w, v0 = Vk[:3, 0], Vk[3:, 0]
-        dc = b.let_matrix(v0 + cross(w, c))
         W = sp.Matrix([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
-        WI = b.let_matrix(W * Iw)
-        dIbar = _sym(b, WI + WI.T + m * (2 * dot(c, dc) * sp.eye(3) - dc * c.T - c * dc.T))
-        dbodies.append(_SpatialInertia(sp.Integer(0), b.let_matrix(m * dc), dIbar))
+        if standard_parameters:
+            # Linear in (m, hl = m c_l, Io about the link origin): hr = R hl, h = m p + hr,
+            # Ibar = R Io R^T + m (p.p 1 - p p^T) + 2 p.hr 1 - p hr^T - hr p^T;
+            # dh = m v0 + w x h, dIbar = [w]x Ibar - Ibar [w]x + 2 h.v0 1 - v0 h^T - h v0^T.
+            m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = pf.standard(link, i1)
+            Io = sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+            hr = b.let_matrix(R * sp.Matrix([hx, hy, hz]))
+            RI = b.let_matrix((R * Io).applyfunc(sp.expand))
+            h = b.let_matrix(m * p + hr)
+            Ibar = _sym(b, RI * R.T + m * (dot(p, p) * sp.eye(3) - p * p.T)
+                        + 2 * dot(p, hr) * sp.eye(3) - p * hr.T - hr * p.T)
+            coms.append(Mat(h / m))                  # for reading only; not in the program
+            WI = b.let_matrix(W * Ibar)
+            dh = b.let_matrix(m * v0 + cross(w, h))
+            dIbar = _sym(b, WI + WI.T + 2 * dot(h, v0) * sp.eye(3) - v0 * h.T - h * v0.T)
+            pot = -dot(g, h)
+        else:
+            m = pf.value(link.mass, f"m_{i1}")
+            com_l = sp.Matrix([pf.value(v, f"c_{i1}{ax}") for v, ax in zip(link.com, "xyz")])
+            ixx, ixy, ixz, iyy, iyz, izz = (pf.value(v, f"I_{i1}{nm}") for v, nm in
+                                            zip(link.inertia, ("xx", "xy", "xz", "yy", "yz", "zz")))
+            Ic = sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+            c = b.let_matrix(p + R * com_l)
+            coms.append(Mat(c))
+            RI = b.let_matrix((R * Ic).applyfunc(sp.expand))
+            Iw = _sym(b, RI * R.T)                                        # about the COM
+            h = b.let_matrix(m * c)
+            Ibar = _sym(b, Iw + m * (dot(c, c) * sp.eye(3) - c * c.T))    # about the origin
+            # Rate of change of the inertia (zero-mass spatial inertia): dh = m dc,
+            # dIbar = [w]x Iw - Iw [w]x + m (2 c.dc 1 - dc c^T - c dc^T).
+            dc = b.let_matrix(v0 + cross(w, c))
+            WI = b.let_matrix(W * Iw)
+            dIbar = _sym(b, WI + WI.T + m * (2 * dot(c, dc) * sp.eye(3) - dc * c.T - c * dc.T))
+            dh = b.let_matrix(m * dc)
+            pot = -m * dot(g, c)
+        body = _SpatialInertia(m, h, Ibar)
+        bodies.append(body)
+        dbodies.append(_SpatialInertia(sp.Integer(0), dh, dIbar))
         mom = b.let_matrix(body.apply(Vk))
         momenta.append(mom)
         kinetic.append(b.let(dot(Vk, mom) / 2))
-        potential.append(b.let(-m * dot(g, c)))
+        potential.append(b.let(pot))
 
     # Composite bodies, from the tip down.
     comp: list[_SpatialInertia] = [None] * n  # type: ignore[list-item]
@@ -378,7 +410,7 @@ def dynamics(kin: Kinematics) -> Dynamics:
 
     tau = newton_euler(qdd)
     bias = newton_euler((sp.Integer(0),) * n)
-    params = Parameters(kin.parameters.symbolic, tuple(pf.values.items()))
+    params = Parameters(kin.parameters.symbolic or standard_parameters, tuple(pf.values.items()))
     return Dynamics(kin, params, b.freeze(), Mat(M), Mat(C), Mat(G), tuple(coms), tuple(kinetic),
                     tuple(potential), Mat(g), qdd, tau, bias)
 
