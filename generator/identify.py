@@ -1,0 +1,309 @@
+"""Identification of the base parameters from recorded motion, and excitation trajectories.
+
+least_squares: stack the base regressor over the samples, W pi_b = tau, and solve by (weighted)
+least squares. Standard deviations from the residual: cov = s^2 (W^T W)^-1 with
+s^2 = |r|^2 / (N n - r) in the weighted system (Gautier's classic estimate; weights are per
+joint, 1 / sigma_j, or ``"auto"`` for two passes with sigma_j from the first pass's residual).
+
+Data given as positions only: qd and qdd come from a Savitzky-Golay filter (a least-squares
+polynomial of degree ``order`` over a centred window of ``window`` samples, differentiated at
+its centre; zero phase, needs uniform sampling), and the first and last window // 2 samples are
+dropped (they have no centred window).
+
+excitation: a finite Fourier series per joint (Swevers et al., IEEE T-RA 13(5), 1997)
+
+    q_j(t) = q0_j + sum_{l=1}^{L} a_jl / (w l) sin(w l t) - b_jl / (w l) cos(w l t),
+
+periodic in T = 2 pi / w, whose coefficients minimise the condition number of the stacked base
+regressor subject to position, velocity and acceleration limits (checked on the sample grid,
+enforced by a penalty), by a seeded (1+1) evolution strategy with the 1/5 success rule: no
+optimiser dependency, and the condition number is not smooth enough for a gradient method to
+gain much.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from .base_parameters import BaseParameters, base_parameters, base_regressor_function, independent_columns
+from .description import Chain
+from .parameters import ParameterError
+from .regressor import regressor_functions, stacked
+
+
+class DataError(ParameterError):
+    """Identification data with the wrong shape, non-finite values or too little excitation."""
+
+
+@dataclass(frozen=True)
+class IdentificationModel:
+    """What identification needs of a chain: its base parameters and base regressor."""
+
+    chain: Chain
+    base: BaseParameters
+    base_regressor: ca.Function       # (q, qd, qdd) -> Yb (n, r)
+
+
+def identification_model(chain: Chain, friction: bool = True) -> IdentificationModel:
+    """Derive the regressor of ``chain`` and its base parameters (with joint friction by default)."""
+    F = regressor_functions(chain)
+    Y = F["regressor_friction" if friction else "regressor"]
+    base = base_parameters(chain, friction=friction, regressor=Y)
+    return IdentificationModel(chain, base, base_regressor_function(Y, base))
+
+
+@dataclass(frozen=True)
+class IdentificationResult:
+    """Estimated base parameters.
+
+    names, values (r,): the base parameters and their estimates [units of the kept parameter];
+    std (r,): standard deviations; relative_std (r,): std / |value| (inf at 0);
+    residual_rms (n,): rms of tau - Yb values per joint [N m or N];
+    condition: condition number of the (weighted) stacked base regressor; samples: N used.
+    """
+
+    names: tuple[str, ...]
+    values: np.ndarray
+    std: np.ndarray
+    residual_rms: np.ndarray
+    condition: float
+    samples: int
+
+    @property
+    def relative_std(self) -> np.ndarray:
+        with np.errstate(divide="ignore"):
+            return self.std / np.abs(self.values)
+
+
+def savitzky_golay(t: np.ndarray, q: np.ndarray, window: int = 21, order: int = 4
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Smoothed q, qd, qdd of uniformly sampled positions (module docstring).
+
+    t: (N,) [s]; q: (N, n). Returns (t, q, qd, qdd) without the first and last window // 2
+    samples.
+    """
+    t, q = np.asarray(t, dtype=float), np.asarray(q, dtype=float)
+    if window % 2 != 1 or window <= order + 1:
+        raise DataError(f"Savitzky-Golay window must be odd and > order + 1 = {order + 1}, got {window}")
+    if t.shape[0] < window:
+        raise DataError(f"{t.shape[0]} samples are fewer than the filter window {window}")
+    dt = np.diff(t)
+    h = float(np.mean(dt))
+    if np.max(np.abs(dt - h)) > 1e-6 * h:
+        raise DataError("t is not uniformly sampled; the position-only path needs a constant step")
+    k = window // 2
+    x = np.arange(-k, k + 1) * h
+    P = np.linalg.pinv(np.vander(x, order + 1, increasing=True))    # rows: coefficients c0, c1, ...
+    kernels = (P[0], P[1], 2 * P[2])                                 # value, 1st, 2nd derivative
+    idx = np.arange(k, q.shape[0] - k)
+    windows = np.stack([q[i - k:i + k + 1] for i in idx])            # (M, window, n)
+    out = [np.einsum("w,mwn->mn", kern, windows) for kern in kernels]
+    return (t[idx], *out)
+
+
+def _check_data(model: IdentificationModel, t, q, qd, qdd, tau):
+    n, r = model.chain.n, model.base.count
+    arrays = {"t": t, "q": q, "qd": qd, "qdd": qdd, "tau": tau}
+    out = {}
+    for name, value in arrays.items():
+        if value is None:
+            out[name] = None
+            continue
+        try:
+            a = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise DataError(f"{name}: not an array of numbers") from None
+        shape = (a.shape[0],) if name == "t" else (a.shape[0] if a.ndim else 0, n)
+        if a.ndim != len(shape) or a.shape != shape:
+            want = "(N,)" if name == "t" else f"(N, {n}): one column per joint {list(model.chain.joint_names)}"
+            raise DataError(f"{name}: expected shape {want}, got {a.shape}")
+        bad = np.argwhere(~np.isfinite(a))
+        if bad.size:
+            where = f"sample {bad[0][0]}" + ("" if name == "t" else f", joint {model.chain.joint_names[bad[0][1]]}")
+            raise DataError(f"{name}: {len(bad)} non-finite values (NaN or inf), first at {where}")
+        out[name] = a
+    N = out["t"].shape[0]
+    for name in ("q", "qd", "qdd", "tau"):
+        if out[name] is not None and out[name].shape[0] != N:
+            raise DataError(f"{name} has {out[name].shape[0]} samples, t has {N}")
+    if np.any(np.diff(out["t"]) <= 0):
+        raise DataError("t must be strictly increasing")
+    return out
+
+
+def least_squares(model: IdentificationModel | Chain, t, q, qd=None, qdd=None, tau=None,
+                  weights: np.ndarray | str | None = None, window: int = 21, order: int = 4
+                  ) -> IdentificationResult:
+    """Estimate the base parameters from samples (module docstring).
+
+    t: (N,) [s]; q, qd, qdd, tau: (N, n) [rad, rad/s, rad/s^2, N m] (prismatic: m, N).
+    qd and qdd may be None together: they are then estimated from q (savitzky_golay with
+    ``window`` and ``order``; the edge samples are dropped). weights: None, (n,) per-joint
+    weights (1 / sigma_j), or "auto".
+    """
+    if isinstance(model, Chain):
+        model = identification_model(model)
+    if tau is None:
+        raise DataError("tau: the measured joint torques are required")
+    if (qd is None) != (qdd is None):
+        raise DataError("give both qd and qdd, or neither (then they are estimated from q)")
+    d = _check_data(model, t, q, qd, qdd, tau)
+    if qd is None:
+        t2, qf, qdf, qddf = savitzky_golay(d["t"], d["q"], window, order)
+        k = window // 2
+        d.update(t=t2, q=qf, qd=qdf, qdd=qddf, tau=d["tau"][k:d["tau"].shape[0] - k])
+    n, r, N = model.chain.n, model.base.count, d["t"].shape[0]
+    if N * n <= r:
+        raise DataError(f"{N} samples give {N * n} equations for {r} base parameters; "
+                        f"need more than {r // n + 1} samples (in practice many more)")
+    W = stacked(model.base_regressor, d["q"], d["qd"], d["qdd"])
+    y = d["tau"].reshape(-1)
+    _check_excitation(W, model.base)
+    w = np.ones(n)
+    if weights is not None and not isinstance(weights, str):
+        w = np.asarray(weights, dtype=float)
+        if w.shape != (n,) or np.any(w <= 0) or not np.all(np.isfinite(w)):
+            raise DataError(f"weights: expected {n} positive numbers (1 / sigma per joint), got {w!r:.80}")
+    elif weights not in (None, "auto"):
+        raise DataError(f"weights: expected None, 'auto' or {n} numbers, got {weights!r:.40}")
+    values, std, cond = _solve(W, y, w, n)
+    if weights == "auto":
+        res = (y - W @ values).reshape(N, n)
+        sigma = np.sqrt(np.mean(res ** 2, axis=0) * N * n / (N * n - r))
+        values, std, cond = _solve(W, y, 1.0 / np.maximum(sigma, 1e-12 * sigma.max()), n)
+    rms = np.sqrt(np.mean((y - W @ values).reshape(N, n) ** 2, axis=0))
+    return IdentificationResult(model.base.names, values, std, rms, cond, N)
+
+
+def _solve(W: np.ndarray, y: np.ndarray, w: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, float]:
+    rows = np.tile(w, W.shape[0] // n)
+    Ww, yw = W * rows[:, None], y * rows
+    values, *_ = np.linalg.lstsq(Ww, yw, rcond=None)
+    dof = Ww.shape[0] - Ww.shape[1]
+    s2 = float(np.sum((yw - Ww @ values) ** 2)) / dof
+    _, s, Vt = np.linalg.svd(Ww, full_matrices=False)
+    cov = (Vt.T / s ** 2) @ Vt * s2
+    return values, np.sqrt(np.diag(cov)), float(s[0] / s[-1])
+
+
+def _check_excitation(W: np.ndarray, base: BaseParameters, tolerance: float = 1e-6) -> None:
+    """Every base parameter must be excited: independent columns of the data's regressor."""
+    kept, dependent = independent_columns(W, tolerance)
+    unexcited = sorted(set(range(W.shape[1])) - set(kept))
+    if unexcited:
+        names = [base.names[j] for j in unexcited]
+        raise DataError(f"the trajectory does not excite {len(names)} of {base.count} base "
+                        f"parameters (their regressor columns are zero or dependent in these data): "
+                        f"{', '.join(names)}; move the joints they belong to more, and with more "
+                        "varied velocities and accelerations")
+
+
+# ---------------------------------------------------------------------------------------------
+# Excitation trajectories
+
+
+@dataclass(frozen=True)
+class Excitation:
+    """A periodic excitation trajectory sampled on t.
+
+    t (N,) [s]; q, qd, qdd (N, n); a, b (n, L) Fourier coefficients [rad/s], q0 (n,) [rad];
+    period [s]; condition: condition number of the stacked base regressor on the samples.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    a: np.ndarray
+    b: np.ndarray
+    q0: np.ndarray
+    period: float
+    condition: float
+
+    def write(self, path: str | Path, joint_names: tuple[str, ...]) -> Path:
+        """Write as .npz (all arrays) or .csv (t, then q, qd, qdd per joint, with a header)."""
+        path = Path(path)
+        if path.suffix == ".npz":
+            np.savez(path, t=self.t, q=self.q, qd=self.qd, qdd=self.qdd, a=self.a, b=self.b,
+                     q0=self.q0, period=self.period, condition=self.condition)
+        elif path.suffix == ".csv":
+            cols = ["t"] + [f"{k}_{j}" for k in ("q", "qd", "qdd") for j in joint_names]
+            data = np.column_stack([self.t, self.q, self.qd, self.qdd])
+            np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="")
+        else:
+            raise DataError(f"{path}: write .csv or .npz")
+        return path
+
+
+def fourier(t: np.ndarray, a: np.ndarray, b: np.ndarray, q0: np.ndarray, w: float):
+    """q, qd, qdd (N, n) of the finite Fourier series of the module docstring."""
+    L = a.shape[1]
+    wl = w * np.arange(1, L + 1)                      # (L,)
+    S, C = np.sin(np.outer(t, wl)), np.cos(np.outer(t, wl))   # (N, L)
+    q = q0 + S @ (a / wl).T - C @ (b / wl).T
+    qd = C @ a.T + S @ b.T
+    qdd = -S @ (a * wl).T + C @ (b * wl).T
+    return q, qd, qdd
+
+
+def excitation(model: IdentificationModel | Chain, period: float = 10.0, harmonics: int = 5,
+               samples: int = 200, acceleration_limit: float | np.ndarray = 5.0,
+               velocity_limit: float | np.ndarray | None = None, iterations: int = 300,
+               seed: int = 0) -> Excitation:
+    """Design a Fourier excitation trajectory (module docstring).
+
+    period [s]; harmonics L; samples on one period; acceleration_limit [rad/s^2 | m/s^2];
+    velocity_limit: default the joints' velocity limits (1 rad/s or 0.5 m/s where unlimited);
+    positions stay inside the joint limits (+-pi/2 around 0 where unlimited, +-0.2 m prismatic).
+    """
+    if isinstance(model, Chain):
+        model = identification_model(model)
+    chain, n = model.chain, model.chain.n
+    lo = np.array([j.lower if np.isfinite(j.lower) else (-np.pi / 2 if j.kind == "revolute" else -0.2)
+                   for j in chain.joints])
+    hi = np.array([j.upper if np.isfinite(j.upper) else (np.pi / 2 if j.kind == "revolute" else 0.2)
+                   for j in chain.joints])
+    vmax = np.broadcast_to(np.asarray(velocity_limit if velocity_limit is not None else
+                           [j.velocity if np.isfinite(j.velocity) else (1.0 if j.kind == "revolute" else 0.5)
+                            for j in chain.joints], dtype=float), (n,))
+    amax = np.broadcast_to(np.asarray(acceleration_limit, dtype=float), (n,))
+    w = 2 * np.pi / period
+    t = np.arange(samples) * (period / samples)
+    mid, half = (lo + hi) / 2, (hi - lo) / 2
+    rng = np.random.default_rng(seed)
+
+    def unpack(x):
+        return x[:n * harmonics].reshape(n, harmonics), x[n * harmonics:].reshape(n, harmonics)
+
+    def cost(x):
+        a, b = unpack(x)
+        q, qd, qdd = fourier(t, a, b, mid, w)
+        viol = (np.maximum(np.abs(q - mid) / (0.95 * half), 1).max() - 1
+                + np.maximum(np.abs(qd) / vmax, 1).max() - 1 + np.maximum(np.abs(qdd) / amax, 1).max() - 1)
+        s = np.linalg.svd(stacked(model.base_regressor, q, qd, qdd), compute_uv=False)
+        cond = s[0] / max(s[-1], 1e-300)
+        return np.log(cond) + 100.0 * viol, cond, viol
+
+    x = rng.normal(scale=0.1, size=2 * n * harmonics) * np.tile(np.repeat(vmax, harmonics), 2)
+    best = cost(x)
+    step = 0.05 * float(np.mean(vmax))
+    for _ in range(iterations):
+        y = x + rng.normal(scale=step, size=x.shape)
+        c = cost(y)
+        if c[0] < best[0]:
+            x, best, step = y, c, step * 1.5
+        else:
+            step *= 1.5 ** (-0.25)
+    a, b = unpack(x)
+    q, qd, qdd = fourier(t, a, b, mid, w)
+    scale = 1.0
+    if best[2] > 0:                 # shrink into the limits (the condition number may rise)
+        scale = 1.0 / (1.0 + best[2])
+        a, b = a * scale, b * scale
+        q, qd, qdd = fourier(t, a, b, mid, w)
+    s = np.linalg.svd(stacked(model.base_regressor, q, qd, qdd), compute_uv=False)
+    return Excitation(t, q, qd, qdd, a, b, mid.copy(), period, float(s[0] / s[-1]))
