@@ -16,7 +16,7 @@ import sympy as sp
 from . import joint_law
 from .derive import Dynamics
 from .errors import BuildError
-from .functions import FUNCTIONS, FunctionDef
+from .functions import FUNCTIONS, Dims, FunctionDef, dimensions
 from .program import Backend, UnsupportedExpression, power_by_products, walk
 
 ARITHMETIC_OPS = {
@@ -58,10 +58,10 @@ def _translate(expr: sp.Basic, env: dict[sp.Symbol, ca.SX]) -> ca.SX:
         raise BuildError(str(exc)) from None
 
 
-def _cholesky_solve(A: ca.SX, b: ca.SX) -> ca.SX:
-    """Solve A x = b for symmetric positive definite A by an unrolled Cholesky factorization."""
+def cholesky_factor(A: ca.SX) -> list[list[ca.SX]]:
+    """The lower factor L (A = L L^T) of a symmetric positive definite A, unrolled."""
     n = A.shape[0]
-    L = [[None] * n for _ in range(n)]
+    L: list[list[ca.SX]] = [[None] * n for _ in range(n)]  # type: ignore[list-item]
     for j in range(n):
         s = A[j, j]
         for k in range(j):
@@ -73,28 +73,51 @@ def _cholesky_solve(A: ca.SX, b: ca.SX) -> ca.SX:
             for k in range(j):
                 s = s - L[i][k] * L[j][k]
             L[i][j] = s * inv
-    y = [None] * n
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s = s - L[i][k] * y[k]
-        y[i] = s / L[i][i]
-    x = [None] * n
-    for i in reversed(range(n)):
-        s = y[i]
-        for k in range(i + 1, n):
-            s = s - L[k][i] * x[k]
-        x[i] = s / L[i][i]
-    return ca.vertcat(*x)
+    return L
 
 
-def build_functions(dyn: Dynamics) -> dict[str, FunctionSpec]:
-    """All emitted functions of a robot (numeric parameters only)."""
+def cholesky_apply(L: list[list[ca.SX]], b: ca.SX) -> ca.SX:
+    """x with L L^T x = b, for each column of b."""
+    n = len(L)
+    columns = []
+    for c in range(b.shape[1]):
+        y: list[ca.SX] = [None] * n  # type: ignore[list-item]
+        for i in range(n):
+            s = b[i, c]
+            for k in range(i):
+                s = s - L[i][k] * y[k]
+            y[i] = s / L[i][i]
+        x: list[ca.SX] = [None] * n  # type: ignore[list-item]
+        for i in reversed(range(n)):
+            s = y[i]
+            for k in range(i + 1, n):
+                s = s - L[k][i] * x[k]
+            x[i] = s / L[i][i]
+        columns.append(ca.vertcat(*x))
+    return ca.horzcat(*columns)
+
+
+def _cholesky_solve(A: ca.SX, b: ca.SX) -> ca.SX:
+    """Solve A x = b for symmetric positive definite A by an unrolled Cholesky factorization."""
+    return cholesky_apply(cholesky_factor(A), b)
+
+
+@dataclass(frozen=True)
+class CoreExpressions:
+    """The translated derivation: input symbols and the expressions of every core output."""
+
+    symbols: dict[str, ca.SX]            # q, qd, qdd, tau
+    outputs: dict[str, tuple[ca.SX, ...]]
+    armature: ca.DM
+
+
+def core_expressions(dyn: Dynamics) -> CoreExpressions:
+    """Translate the numeric derivation and apply the joint law (joint_law.py)."""
     kin = dyn.kinematics
     chain = kin.chain
     if dyn.parameters.symbolic:
         raise BuildError("code is emitted from numeric derivations only")
-    n, robot = chain.n, chain.name
+    n = chain.n
     q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
     qdd, tau = ca.SX.sym("qdd", n), ca.SX.sym("tau", n)
     env: dict[sp.Symbol, ca.SX] = {}
@@ -123,28 +146,35 @@ def build_functions(dyn: Dynamics) -> dict[str, FunctionSpec]:
     tau_id = joint_law.inverse_dynamics(mat(dyn.tau), qdd, qd, armature, viscous, coulomb, ca.sign)
     qdd_fd = _cholesky_solve(M + ca.diag(armature),
                              joint_law.forward_dynamics_rhs(tau, bias, qd, viscous, coulomb, ca.sign))
-
     outputs: dict[str, tuple[ca.SX, ...]] = {
         "fk": (fk,), "J": (J,), "Jdot": (Jdot,), "M": (M,), "C": (C,), "G": (G,),
         "bias": (bias,), "inverse_dynamics": (tau_id,), "forward_dynamics": (qdd_fd,),
         "all": (M, C, G, J, Jdot, fk),
     }
-    symbols = {"q": q, "qd": qd, "qdd": qdd, "tau": tau}
-    return {d.name: make_spec(robot, n, d, [symbols[a.name] for a in d.inputs], outputs[d.name])
+    return CoreExpressions({"q": q, "qd": qd, "qdd": qdd, "tau": tau}, outputs, armature)
+
+
+def build_functions(dyn: Dynamics) -> dict[str, FunctionSpec]:
+    """The core functions of a robot (numeric parameters only)."""
+    core = core_expressions(dyn)
+    chain = dyn.kinematics.chain
+    return {d.name: make_spec(chain.name, dimensions(chain.n), d,
+                              [core.symbols[a.name] for a in d.inputs], core.outputs[d.name])
             for d in FUNCTIONS}
 
 
-def make_spec(robot: str, n: int, definition: FunctionDef, inputs: list[ca.SX],
+def make_spec(robot: str, dims: Dims | int, definition: FunctionDef, inputs: list[ca.SX],
               outputs: tuple[ca.SX, ...]) -> FunctionSpec:
-    """The FunctionSpec of one declared function from its input symbols and output expressions."""
+    """The FunctionSpec of one declared function from its input symbols and output expressions;
+    ``robot`` is the C symbol prefix (the robot's name, or <robot>_<group> for a group)."""
     d = definition
-    shapes = d.output_shapes(n)
+    shapes = d.output_shapes(dims)
     for (name, shape), y in zip(shapes, outputs):
         if tuple(y.shape) != shape:
             raise BuildError(f"{d.name}: output {name} has shape {y.shape}, declared {shape}")
     f = ca.Function(f"{robot}_{d.name}", inputs, [ca.densify(y) for y in outputs],
                     [a.name for a in d.inputs], [a.name for a in d.outputs])
-    return FunctionSpec(d.name, f, d.input_sizes(n), shapes, d.doc, d.vector_flags)
+    return FunctionSpec(d.name, f, d.input_sizes(dims), shapes, d.doc, d.vector_flags)
 
 
 def symbolic_operation_counts(dyn: Dynamics) -> dict[str, int]:
