@@ -34,6 +34,9 @@ def _robot_args(p: argparse.ArgumentParser, out_help: str) -> None:
     p.add_argument("--base", metavar="LINK", help="base link of a URDF chain")
     p.add_argument("--tip", metavar="LINK", help="tip link of a URDF chain")
     p.add_argument("--out", metavar="DIR", help=out_help)
+    p.add_argument("--inertia-check", choices=("strict", "semidefinite"), default=None,
+                   help="inertia validation: strict (default; triangle inequality) or "
+                        "semidefinite (only moments >= 0); wins over a YAML's inertia_check key")
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
@@ -112,8 +115,10 @@ def parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     from generator.errors import GeneratorError
     args = parser().parse_args(argv)
+    from generator.robots import inertia_check_default
     try:
-        return int(args.func(args) or 0)
+        with inertia_check_default(getattr(args, "inertia_check", None)):
+            return int(args.func(args) or 0)
     except GeneratorError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -20,10 +20,14 @@ __all__ = ["load", "generate", "read", "available", "GeneratorError", "Descripti
            "UnknownRobotError", "BuildError", "__version__"]
 
 
-def read(robot: str | Path, base: str | None = None, tip: str | None = None):
-    """The validated chain description of ``robot`` (a name in robots/ or a path)."""
+def read(robot: str | Path, base: str | None = None, tip: str | None = None,
+         inertia_check: str | None = None):
+    """The validated chain description of ``robot`` (a name in robots/ or a path).
+
+    inertia_check: "strict" or "semidefinite"; wins over a YAML's ``inertia_check:`` key.
+    """
     from .robots import read as _read
-    return _read(robot, base, tip)
+    return _read(robot, base, tip, inertia_check=inertia_check)
 
 
 def available() -> list[str]:
@@ -33,21 +37,25 @@ def available() -> list[str]:
 
 
 def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
-             out: str | Path | None = None, force: bool = False, verbose: bool = True):
+             out: str | Path | None = None, force: bool = False, verbose: bool = True,
+             inertia_check: str | None = None):
     """Generate (or reuse) the build of ``robot``; returns a BuildResult (folder, manifest)."""
     from .build import generate as _generate
-    return _generate(robot, base=base, tip=tip, out=out, force=force, verbose=verbose)
+    return _generate(robot, base=base, tip=tip, out=out, force=force, verbose=verbose,
+                     inertia_check=inertia_check)
 
 
 def load(robot: str | Path, base: str | None = None, tip: str | None = None,
-         out: str | Path | None = None, verbose: bool = True):
+         out: str | Path | None = None, verbose: bool = True, inertia_check: str | None = None):
     """Generate or reuse the build of ``robot`` and return its compiled :class:`Model`.
 
     robot: a name in robots/ (see ``available()``) or a path to a .yaml or .urdf file.
     base, tip: URDF link names overriding the description's choice.
     out: the folder that holds builds (default generated/, or $ROBOTGEN_GENERATED_DIR).
+    inertia_check: "strict" (default) or "semidefinite"; wins over a YAML's key.
     """
     from .build import generate as _generate
     from .model import Model
-    result = _generate(robot, base=base, tip=tip, out=out, verbose=verbose)
+    result = _generate(robot, base=base, tip=tip, out=out, verbose=verbose,
+                       inertia_check=inertia_check)
     return Model(result.folder)

@@ -110,10 +110,12 @@ def folder_name(chain: Chain, base: str | None, tip: str | None) -> str:
 
 def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
              out: str | Path | None = None, force: bool = False, verbose: bool = True,
-             progress: Callable[[str], Any] | None = None) -> BuildResult:
+             progress: Callable[[str], Any] | None = None,
+             inertia_check: str | None = None) -> BuildResult:
     """Generate (or reuse) the build of ``robot`` in ``out``/<robot> (default generated/)."""
     t0 = time.perf_counter()
-    chain = robots.read(robot, base, tip, check_dynamics=False)   # checked below if we build
+    chain = robots.read(robot, base, tip, check_dynamics=False,   # checked below if we build
+                        inertia_check=inertia_check)
     say = progress or Progress(chain.name, verbose)
     root = Path(out) if out is not None else generated_dir()
     target = root / folder_name(chain, base, tip)
@@ -123,7 +125,7 @@ def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
     if not force and is_up_to_date(target, manifest, key):
         say(f"up to date: {target}")
         return BuildResult(chain, target, True, manifest)  # type: ignore[arg-type]
-    from .reference import check_mass_matrix
+    from .validate import check_mass_matrix
     check_mass_matrix(chain)          # before anything is written
     with _lock(root, target.name):
         manifest = read_manifest(target)      # another process may have built it meanwhile

@@ -18,12 +18,14 @@ import json
 import keyword
 import math
 import re
+import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
+from .arith import ArithmeticTextError, evaluate
 from .errors import DescriptionError
 from .transforms import Step
 
@@ -118,26 +120,74 @@ class Chain:
 # Validation helpers shared by the DH and URDF readers.
 
 
-def check_robot_name(name: str, source: str | Path | None, field_name: str = "name") -> str:
-    """A robot name must be a C and Python identifier (it names generated symbols and modules)."""
+# ---------------------------------------------------------------------------------------------
+# Bounds on magnitudes (documented in robots/README.md). They keep every later stage finite: with
+# them, a chain of MAX_JOINTS joints has masses, lengths and M entries far from float overflow.
+
+LENGTH_MAX = 1e3          # [m] DH a, d, prismatic offsets, origins (xyz), centres of mass
+ANGLE_MAX = 1e2           # [rad] DH alpha, theta, revolute offsets, rpy angles
+MASS_MAX = 1e6            # [kg]
+INERTIA_MAX = 1e9         # [kg m^2] each component of a tensor about the centre of mass
+GRAVITY_MAX = 1e3         # [m/s^2] each component and the norm of the gravity vector
+POSITION_LIMIT_MAX = 1e3  # [rad] or [m] joint position limits (or +-inf: no limit)
+JOINT_MAX = 1e9           # velocity and effort limits (or inf), armature, viscous, Coulomb
+AXIS_MAX = 1e3            # URDF <axis xyz> components (normalised afterwards)
+MAX_JOINTS = 64           # moving joints of a chain
+NAME_MAX = 128            # characters of a joint or link name
+ROBOT_NAME_MAX = 64       # characters of a robot name
+
+
+def check_robot_name(name: str, source: str | Path | None, field_name: str = "name",
+                     fix: str = "") -> str:
+    """A robot name must be a C and Python identifier (it prefixes generated C symbols and names
+    modules and the build folder): ``[A-Za-z_][A-Za-z0-9_]*``, at most ROBOT_NAME_MAX
+    characters, not a C or Python keyword, not a name C reserves (``__x``, ``_X``).
+
+    fix: how to repair it in one step (appended to the message).
+    """
+    fix = f"; {fix}" if fix else ""
     if not isinstance(name, str) or not _IDENTIFIER.match(name):
         raise DescriptionError(
             source, field_name,
             f"robot name {name!r:.80} is not a valid identifier; use letters, digits and '_', "
-            "not starting with a digit (e.g. 'my_arm')")
-    if len(name) > 64:
+            f"not starting with a digit (e.g. 'my_arm'){fix}")
+    if len(name) > ROBOT_NAME_MAX:
         raise DescriptionError(source, field_name, f"robot name is {len(name)} characters long; "
-                               "use at most 64")
+                               f"use at most {ROBOT_NAME_MAX}{fix}")
     if keyword.iskeyword(name) or name in C_KEYWORDS:
         raise DescriptionError(
             source, field_name,
-            f"robot name {name!r} is a reserved word in C or Python; choose another name")
+            f"robot name {name!r} is a reserved word in C or Python; choose another name{fix}")
+    if name.startswith("__") or re.match(r"_[A-Z]", name):
+        raise DescriptionError(
+            source, field_name,
+            f"robot name {name!r} is reserved in C (it starts with '__' or '_' and a capital "
+            f"letter); choose another name{fix}")
     return name
 
 
-def number(value: Any, source: str | Path | None, field_name: str, *, minimum: float | None = None,
-           allow_inf: bool = False) -> float:
-    """A finite real number (bools and strings are rejected), optionally >= minimum."""
+def safe_name_suggestion(text: str) -> str:
+    """A valid robot name close to ``text`` (for error messages only)."""
+    name = re.sub(r"[^A-Za-z0-9_]", "_", text)[:ROBOT_NAME_MAX].strip("_") or "my_arm"
+    if name[0].isdigit() or keyword.iskeyword(name) or name in C_KEYWORDS:
+        name = f"robot_{name}"[:ROBOT_NAME_MAX]
+    return name
+
+
+def number(value: Any, source: str | Path | None, field_name: str, *, limit: float,
+           minimum: float | None = None, allow_inf: bool = False) -> float:
+    """A finite real number with ``|x| <= limit`` (bools are rejected), optionally >= minimum.
+
+    A YAML number, or text in the safe arithmetic grammar of :mod:`generator.arith`
+    (``-pi/2``, ``0.5*0.3``). With allow_inf, +-inf (no bound) is accepted too.
+    """
+    if isinstance(value, str):
+        try:
+            value = evaluate(value)
+        except ArithmeticTextError as exc:
+            raise DescriptionError(source, field_name,
+                                   f"expected a number or arithmetic of numbers and pi "
+                                   f"(+ - * / and parentheses), got {value!r:.80}: {exc}") from None
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise DescriptionError(source, field_name, f"expected a number, got {value!r:.80}")
     try:
@@ -148,15 +198,37 @@ def number(value: Any, source: str | Path | None, field_name: str, *, minimum: f
         raise DescriptionError(source, field_name, f"expected a finite number, got {value!r:.80}")
     if minimum is not None and x < minimum:
         raise DescriptionError(source, field_name, f"must be >= {minimum:g}, got {x:g}")
+    return bounded(x, source, field_name, limit)
+
+
+def bounded(x: float, source: str | Path | None, field_name: str, limit: float) -> float:
+    """x itself if ``|x| <= limit`` or x is infinite; otherwise a DescriptionError."""
+    if math.isfinite(x) and abs(x) > limit:
+        raise DescriptionError(source, field_name,
+                               f"{x:g} is out of range; valid: |value| <= {limit:g} "
+                               "(see 'Bounds' in robots/README.md)")
     return x
 
 
-def vector3(value: Any, source: str | Path | None, field_name: str) -> tuple[float, float, float]:
-    """A list of exactly three numbers."""
+def vector3(value: Any, source: str | Path | None, field_name: str, *,
+            limit: float) -> tuple[float, float, float]:
+    """A list of exactly three numbers, each with |x| <= limit."""
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise DescriptionError(source, field_name,
                                f"expected a list of 3 numbers [x, y, z], got {value!r:.80}")
-    return tuple(number(v, source, f"{field_name}[{k}]") for k, v in enumerate(value))  # type: ignore[return-value]
+    return tuple(number(v, source, f"{field_name}[{k}]", limit=limit)  # type: ignore[return-value]
+                 for k, v in enumerate(value))
+
+
+def gravity_vector(value: Any, source: str | Path | None, field_name: str = "gravity"
+                   ) -> tuple[float, float, float]:
+    """The gravity vector [m/s^2]: three numbers with norm <= GRAVITY_MAX."""
+    g = vector3(value, source, field_name, limit=GRAVITY_MAX)
+    norm = math.sqrt(sum(v * v for v in g))
+    if norm > GRAVITY_MAX:
+        raise DescriptionError(source, field_name, f"norm {norm:g} m/s^2 is out of range; valid: "
+                               f"<= {GRAVITY_MAX:g} m/s^2")
+    return g
 
 
 def mapping(value: Any, source: str | Path | None, field_name: str,
@@ -173,12 +245,35 @@ def mapping(value: Any, source: str | Path | None, field_name: str,
 
 INERTIA_CHECKS = ("strict", "semidefinite")
 # Published tables round their inertias (a thin disc written as 0.000833, 0.000833, 0.001667);
-# the triangle inequality is enforced up to this relative rounding allowance.
+# the triangle inequality is enforced up to this relative rounding allowance ...
 TRIANGLE_TOL = 1e-3
+# ... plus mass * TRIANGLE_LENGTH^2: a tensor that misses the inequality by less than that is
+# within a sub-millimetre thickness of a realisable body (a rank-1 tensor of a tiny link).
+TRIANGLE_LENGTH = 1e-3    # [m]
+URDF_INERTIA_HINT = ("pass --inertia-check semidefinite on the command line or "
+                     "inertia_check='semidefinite' to generator.load/read/generate")
 
 
-def inertia_mode(data: dict[str, Any], source: str | Path | None) -> str:
-    """The description's ``inertia_check`` choice (default strict)."""
+def yaml_inertia_hint(path: str | Path | None) -> str:
+    """How to relax the inertia check for a YAML description."""
+    name = Path(path).name if path else "the YAML file"
+    return (f"add the key 'inertia_check: semidefinite' at the top level of {name} (or pass "
+            "--inertia-check semidefinite / inertia_check='semidefinite')")
+
+
+class DescriptionWarning(UserWarning):
+    """A description is accepted but something in it deserves a look (e.g. a singular inertia)."""
+
+
+def inertia_mode(data: dict[str, Any], source: str | Path | None,
+                 override: str | None = None) -> str:
+    """The inertia check mode: ``override`` (the caller's explicit choice) wins over the file's
+    ``inertia_check`` key; the default is strict."""
+    if override is not None:
+        if override not in INERTIA_CHECKS:
+            raise DescriptionError(source, "inertia_check", f"unknown value {override!r:.40} of "
+                                   f"--inertia-check / inertia_check=; valid: {', '.join(INERTIA_CHECKS)}")
+        return override
     mode = data.get("inertia_check", "strict")
     if mode not in INERTIA_CHECKS:
         raise DescriptionError(source, "inertia_check",
@@ -186,66 +281,92 @@ def inertia_mode(data: dict[str, Any], source: str | Path | None) -> str:
     return mode
 
 
-def joint_name(value: Any, source: str | Path | None, field_name: str) -> str:
-    """A joint name: a non-empty string of printable characters."""
+def element_name(value: Any, source: str | Path | None, field_name: str, what: str = "joint") -> str:
+    """A joint or link name: a non-empty string of printable characters, at most NAME_MAX long."""
     if not isinstance(value, str) or not value or not value.isprintable():
-        raise DescriptionError(source, field_name,
-                               f"expected a joint name (non-empty printable string), got {value!r:.80}")
+        raise DescriptionError(source, field_name, f"expected a {what} name (non-empty printable "
+                               f"string, no newline or control character), got {value!r:.80}")
+    if len(value) > NAME_MAX:
+        raise DescriptionError(source, field_name, f"{what} name is {len(value)} characters long; "
+                               f"use at most {NAME_MAX}")
     return value
 
 
-def check_inertial(inertial: Inertial, source: str | Path | None, field_name: str,
-                   mode: str = "strict") -> Inertial:
-    """Mass >= 0 and a physically realisable inertia tensor.
+def joint_name(value: Any, source: str | Path | None, field_name: str) -> str:
+    """A joint name (see :func:`element_name`)."""
+    return element_name(value, source, field_name, "joint")
 
-    strict (the default): the tensor about the centre of mass must be zero (point mass) or
-    positive definite with principal moments that satisfy the triangle inequality (each <= the
-    sum of the other two). semidefinite: only positive semidefinite; for published parameter
-    sets that are known to violate the triangle inequality (the PUMA 560 consensus set), chosen
-    explicitly in the description with ``inertia_check: semidefinite``.
+
+def check_inertial(inertial: Inertial, source: str | Path | None, field_name: str,
+                   mode: str = "strict", hint: str = "", sep: str = ".") -> Inertial:
+    """Mass in [0, MASS_MAX] and a physically realisable inertia tensor about the COM.
+
+    strict (the default): positive semidefinite with principal moments that satisfy the
+    triangle inequality I1 + I2 >= I3 (up to TRIANGLE_TOL I3 + mass TRIANGLE_LENGTH^2). A zero
+    principal moment (a thin rod, a lamina's limit) is accepted with a DescriptionWarning.
+    semidefinite: only positive semidefinite; for published parameter sets known to violate
+    the triangle inequality (the PUMA 560 consensus set). hint: how the caller relaxes the
+    check for this file (named in the triangle-inequality message). sep: "." for YAML fields,
+    "/" for URDF elements.
     """
-    if inertial.mass < 0:
-        raise DescriptionError(source, f"{field_name}.mass", f"must be >= 0, got {inertial.mass:g}")
+    if not 0 <= inertial.mass <= MASS_MAX:
+        raise DescriptionError(source, f"{field_name}{sep}mass",
+                               f"must be in [0, {MASS_MAX:g}] kg, got {inertial.mass:g}")
     tensor = inertial.tensor()
+    where = f"{field_name}{sep}inertia"
+    if not np.all(np.isfinite(tensor)) or np.abs(tensor).max() > INERTIA_MAX:
+        raise DescriptionError(source, where, f"components must be finite with |value| <= "
+                               f"{INERTIA_MAX:g} kg m^2")
     if not np.any(tensor):
         return inertial
     eig = np.linalg.eigvalsh(tensor)
-    scale = max(abs(eig).max(), 1e-300)
+    scale = float(abs(eig).max())
+    if eig[0] < -1e-12 * scale:
+        raise DescriptionError(
+            source, where,
+            f"inertia tensor is not positive semidefinite (principal moments {eig.tolist()}); "
+            "give all-zero inertia for a point mass or a tensor about the COM with moments >= 0")
     if mode == "semidefinite":
-        if eig[0] < -1e-12 * scale:
-            raise DescriptionError(
-                source, f"{field_name}.inertia",
-                f"inertia tensor is not positive semidefinite (principal moments {eig.tolist()})")
         return inertial
-    if eig[0] <= 1e-12 * scale:
+    allowance = TRIANGLE_TOL * eig[2] + inertial.mass * TRIANGLE_LENGTH ** 2
+    if eig[0] + eig[1] < eig[2] - allowance:
         raise DescriptionError(
-            source, f"{field_name}.inertia",
-            f"inertia tensor is not positive definite (principal moments {eig.tolist()}); "
-            "give all-zero inertia for a point mass or a positive definite tensor about the COM")
-    if eig[0] + eig[1] < eig[2] * (1 - TRIANGLE_TOL):
-        raise DescriptionError(
-            source, f"{field_name}.inertia",
+            source, where,
             f"principal moments {eig.tolist()} violate the triangle inequality "
             "(I1 + I2 >= I3); no rigid body has this inertia (a published set that is known to "
-            "violate it can be kept with 'inertia_check: semidefinite' at the top of the file)")
+            f"violate it can be kept: {hint or 'set inertia_check to semidefinite'})")
+    if eig[0] <= 1e-12 * scale:
+        warnings.warn(f"{source}: {where}: inertia tensor is singular (principal moments "
+                      f"{eig.tolist()}); accepted as the limit of a thin body",
+                      DescriptionWarning, stacklevel=2)
     return inertial
 
 
+def _where(chain: Chain, i: int, dh_field: str, urdf_field: str) -> str:
+    """A field name in the vocabulary of the chain's file: DH rows or URDF elements."""
+    if chain.kind == "urdf":
+        return f"joint[{chain.joints[i].name}]{urdf_field}"
+    return f"joints[{i}]{dh_field}"
+
+
 def check_chain(chain: Chain) -> Chain:
-    """Checks that need the whole chain (names unique, axes unit, limits ordered)."""
+    """Checks that need the whole chain (joint count, names unique, axes unit, limits ordered)."""
     src = chain.source
     if chain.n == 0:
         raise DescriptionError(src, "joints", "the chain has no moving joint")
+    if chain.n > MAX_JOINTS:
+        raise DescriptionError(src, "joints", f"the chain has {chain.n} moving joints; at most "
+                               f"{MAX_JOINTS} are supported (choose a shorter chain with --tip)")
     seen: dict[str, int] = {}
     for i, joint in enumerate(chain.joints):
         if joint.name in seen:
-            raise DescriptionError(src, f"joints[{i}].name",
+            raise DescriptionError(src, _where(chain, i, ".name", ""),
                                    f"joint name {joint.name!r} already used by joints[{seen[joint.name]}]")
         seen[joint.name] = i
         if abs(np.linalg.norm(joint.axis) - 1.0) > 1e-9:
-            raise DescriptionError(src, f"joints[{i}].axis", "axis must be a unit vector")
+            raise DescriptionError(src, _where(chain, i, ".axis", "/axis@xyz"), "axis must be a unit vector")
         if joint.lower > joint.upper or joint.lower == INF or joint.upper == -INF:
-            raise DescriptionError(src, f"joints[{i}].limits" if chain.kind != "urdf" else f"joint[{joint.name}]/limit",
+            raise DescriptionError(src, _where(chain, i, ".limits", "/limit"),
                                    f"lower {joint.lower:g} and upper {joint.upper:g} do not bound "
                                    "a range (need lower <= upper, lower < inf, upper > -inf)")
     if len(chain.links) != chain.n:

@@ -13,8 +13,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .description import (INF, Chain, inertia_mode, joint_name, Inertial, Joint, check_chain, check_inertial, mapping,
-                          number, vector3)
+from .description import (ANGLE_MAX, INERTIA_MAX, INF, JOINT_MAX, LENGTH_MAX, MASS_MAX, MAX_JOINTS,
+                          POSITION_LIMIT_MAX, Chain, Inertial, Joint, check_chain, check_inertial,
+                          gravity_vector, inertia_mode, joint_name, mapping, number, vector3,
+                          yaml_inertia_hint)
 from .errors import DescriptionError
 from .transforms import Step, xyz_rpy_steps
 
@@ -35,8 +37,8 @@ def frame(value: Any, src: Path, name: str) -> tuple[Step, ...]:
     if value is None:
         return ()
     m = mapping(value, src, name, ("xyz", "rpy"))
-    xyz = vector3(m.get("xyz", [0, 0, 0]), src, f"{name}.xyz")
-    rpy = vector3(m.get("rpy", [0, 0, 0]), src, f"{name}.rpy")
+    xyz = vector3(m.get("xyz", [0, 0, 0]), src, f"{name}.xyz", limit=LENGTH_MAX)
+    rpy = vector3(m.get("rpy", [0, 0, 0]), src, f"{name}.rpy", limit=ANGLE_MAX)
     return xyz_rpy_steps(xyz, rpy)
 
 
@@ -46,17 +48,22 @@ def read_inertial(value: Any, src: Path, name: str, mode: str = "strict") -> Ine
     m = mapping(value, src, name, INERTIAL_KEYS)
     if "mass" not in m:
         raise DescriptionError(src, f"{name}.mass", "missing; give the link mass in kg (0 for massless)")
-    mass = number(m["mass"], src, f"{name}.mass")
+    mass = number(m["mass"], src, f"{name}.mass", limit=MASS_MAX)
     if mass < 0:
         raise DescriptionError(src, f"{name}.mass", f"must be >= 0 kg, got {mass:g}")
-    com = vector3(m.get("com", [0, 0, 0]), src, f"{name}.com")
+    com = vector3(m.get("com", [0, 0, 0]), src, f"{name}.com", limit=LENGTH_MAX)
     tensor = mapping(m.get("inertia", {}), src, f"{name}.inertia", INERTIA_KEYS)
-    inertia = tuple(number(tensor.get(k, 0.0), src, f"{name}.inertia.{k}") for k in INERTIA_KEYS)
-    return check_inertial(Inertial(mass, com, inertia), src, name, mode)  # type: ignore[arg-type]
+    inertia = tuple(number(tensor.get(k, 0.0), src, f"{name}.inertia.{k}", limit=INERTIA_MAX)
+                    for k in INERTIA_KEYS)
+    return check_inertial(Inertial(mass, com, inertia), src, name, mode,  # type: ignore[arg-type]
+                          yaml_inertia_hint(src))
 
 
-def read_dh(data: dict[str, Any], src: Path, name: str) -> Chain:
-    """Build the chain of a DH YAML document already loaded into ``data``."""
+def read_dh(data: dict[str, Any], src: Path, name: str, inertia_check: str | None = None) -> Chain:
+    """Build the chain of a DH YAML document already loaded into ``data``.
+
+    inertia_check: the caller's mode, which wins over the file's ``inertia_check`` key.
+    """
     mapping(data, src, "", TOP_KEYS)
     convention = data.get("convention")
     if convention not in ("standard", "modified"):
@@ -68,11 +75,14 @@ def read_dh(data: dict[str, Any], src: Path, name: str) -> Chain:
         if not isinstance(unit, str) or unit not in UNITS[key]:
             raise DescriptionError(src, f"units.{key}",
                                    f"unsupported unit {unit!r:.40}; valid: {', '.join(UNITS[key])} (SI only)")
-    mode = inertia_mode(data, src)
+    mode = inertia_mode(data, src, inertia_check)
     rows = data.get("joints")
     if not isinstance(rows, list) or not rows:
         raise DescriptionError(src, "joints", "expected a non-empty list of DH rows")
-    gravity = vector3(data.get("gravity", [0.0, 0.0, -9.81]), src, "gravity")
+    if len(rows) > MAX_JOINTS:
+        raise DescriptionError(src, "joints", f"the table has {len(rows)} rows; at most "
+                               f"{MAX_JOINTS} joints are supported")
+    gravity = gravity_vector(data.get("gravity", [0.0, 0.0, -9.81]), src)
     base = frame(data.get("base"), src, "base")
     tool = frame(data.get("tool"), src, "tool")
 
@@ -85,20 +95,21 @@ def read_dh(data: dict[str, Any], src: Path, name: str) -> Chain:
         if kind not in ("revolute", "prismatic"):
             raise DescriptionError(src, f"{f}.type", f"unknown joint type {kind!r:.40}; valid: revolute, prismatic")
         k = i + 1   # DH numbering starts at 1
-        a = number(row.get("a", 0.0), src, f"{f}.a")
-        alpha = number(row.get("alpha", 0.0), src, f"{f}.alpha")
-        offset = number(row.get("offset", 0.0), src, f"{f}.offset")
+        a = number(row.get("a", 0.0), src, f"{f}.a", limit=LENGTH_MAX)
+        alpha = number(row.get("alpha", 0.0), src, f"{f}.alpha", limit=ANGLE_MAX)
+        offset = number(row.get("offset", 0.0), src, f"{f}.offset",
+                        limit=ANGLE_MAX if kind == "revolute" else LENGTH_MAX)
         if kind == "revolute":
             if "theta" in row:
                 raise DescriptionError(src, f"{f}.theta",
                                        "a revolute row has theta = q + offset; give 'offset', not 'theta'")
-            d = number(row.get("d", 0.0), src, f"{f}.d")
+            d = number(row.get("d", 0.0), src, f"{f}.d", limit=LENGTH_MAX)
             theta = 0.0
         else:
             if "d" in row:
                 raise DescriptionError(src, f"{f}.d",
                                        "a prismatic row has d = q + offset; give 'offset', not 'd'")
-            theta = number(row.get("theta", 0.0), src, f"{f}.theta")
+            theta = number(row.get("theta", 0.0), src, f"{f}.theta", limit=ANGLE_MAX)
             d = 0.0
         # Symbol names used when the derivation is asked for symbolic parameters.
         ai = "a_%d" % (k - 1 if convention == "modified" else k)
@@ -125,13 +136,19 @@ def read_dh(data: dict[str, Any], src: Path, name: str) -> Chain:
             origin=origin,
             axis=(0.0, 0.0, 1.0),
             post=tuple(s for s in post if s.value != 0.0),
-            lower=number(limits.get("lower", -INF), src, f"{f}.limits.lower", allow_inf=True),
-            upper=number(limits.get("upper", INF), src, f"{f}.limits.upper", allow_inf=True),
-            velocity=number(limits.get("velocity", INF), src, f"{f}.limits.velocity", minimum=0, allow_inf=True),
-            effort=number(limits.get("effort", INF), src, f"{f}.limits.effort", minimum=0, allow_inf=True),
-            armature=number(row.get("armature", 0.0), src, f"{f}.armature", minimum=0),
-            viscous=number(friction.get("viscous", 0.0), src, f"{f}.friction.viscous", minimum=0),
-            coulomb=number(friction.get("coulomb", 0.0), src, f"{f}.friction.coulomb", minimum=0),
+            lower=number(limits.get("lower", -INF), src, f"{f}.limits.lower",
+                         limit=POSITION_LIMIT_MAX, allow_inf=True),
+            upper=number(limits.get("upper", INF), src, f"{f}.limits.upper",
+                         limit=POSITION_LIMIT_MAX, allow_inf=True),
+            velocity=number(limits.get("velocity", INF), src, f"{f}.limits.velocity", minimum=0,
+                            limit=JOINT_MAX, allow_inf=True),
+            effort=number(limits.get("effort", INF), src, f"{f}.limits.effort", minimum=0,
+                          limit=JOINT_MAX, allow_inf=True),
+            armature=number(row.get("armature", 0.0), src, f"{f}.armature", minimum=0, limit=JOINT_MAX),
+            viscous=number(friction.get("viscous", 0.0), src, f"{f}.friction.viscous", minimum=0,
+                           limit=JOINT_MAX),
+            coulomb=number(friction.get("coulomb", 0.0), src, f"{f}.friction.coulomb", minimum=0,
+                           limit=JOINT_MAX),
         ))
         links.append(read_inertial(row.get("inertial"), src, f"{f}.inertial", mode))
 

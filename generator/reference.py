@@ -83,25 +83,3 @@ class ReferenceModel:
                 M[i, j] = M[j, i] = self.kinetic_energy(q, E[i] + E[j], step) - t[i] - t[j]
         return M
 
-
-def check_mass_matrix(chain: Chain, samples: int = 3, seed: int = 12345) -> None:
-    """Raise a DescriptionError if M(q) + diag(armature) is singular at generic states.
-
-    A joint that moves nothing with mass or inertia about its axis (a massless chain end, say)
-    makes M singular, and forward dynamics meaningless; say so when the description is read.
-    """
-    from .errors import DescriptionError
-    rng = np.random.default_rng(seed)
-    ref = ReferenceModel(chain)
-    armature = np.diag([j.armature for j in chain.joints])
-    for _ in range(samples):
-        q = rng.uniform(-np.pi, np.pi, chain.n)
-        M = ref.mass_matrix_from_energy(q) + armature
-        eig, vec = np.linalg.eigh((M + M.T) / 2)
-        if eig[0] <= 1e-9 * max(1.0, float(eig[-1])):
-            k = int(np.argmax(np.abs(vec[:, 0])))
-            raise DescriptionError(
-                chain.source, f"joints[{k}] ({chain.joints[k].name})",
-                f"the mass matrix is singular (smallest eigenvalue {eig[0]:.3g}): nothing that this "
-                "joint moves has mass or inertia about its axis; give the links beyond it an "
-                "inertial, or the joint an armature")

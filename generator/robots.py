@@ -2,19 +2,39 @@
 
 from __future__ import annotations
 
+import contextvars
+import difflib
 import os
 import re
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import yaml
 
-from .description import Chain, check_robot_name, inertia_mode, mapping, vector3
+from .description import (URDF_INERTIA_HINT, Chain, check_robot_name, element_name, gravity_vector,
+                          inertia_mode, mapping, safe_name_suggestion, yaml_inertia_hint)
 from .dh import read_dh
 from .errors import DescriptionError, UnknownRobotError
 from .urdf import chain_from_urdf, joint_extras, parse_urdf
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
+SUFFIXES = (".yaml", ".yml", ".urdf")
+# The inertia check mode chosen on the command line for the duration of one command (read by
+# `read` when no explicit inertia_check= is given); see inertia_check_default.
+_INERTIA_CHECK: contextvars.ContextVar[str | None] = contextvars.ContextVar("inertia_check",
+                                                                            default=None)
+
+
+@contextmanager
+def inertia_check_default(mode: str | None) -> Iterator[None]:
+    """Within the block, `read` uses ``mode`` when its caller passes no inertia_check (the
+    CLI's --inertia-check reaches every command this way; None changes nothing)."""
+    token = _INERTIA_CHECK.set(mode if mode is not None else _INERTIA_CHECK.get())
+    try:
+        yield
+    finally:
+        _INERTIA_CHECK.reset(token)
 URDF_TOP_KEYS = ("name", "urdf", "base", "tip", "gravity", "joints", "source", "licence",
                  "license", "notes", "inertia_check")
 
@@ -24,7 +44,7 @@ def _link_name(value: Any, path: Path, field: str) -> str | None:
         return None
     if not isinstance(value, str) or not value.strip():
         raise DescriptionError(path, field, f"expected a link name (a non-empty string), got {value!r:.80}")
-    return value
+    return element_name(value, path, field, "link")
 
 
 def _info(data: dict[str, Any], path: Path) -> tuple[tuple[str, str], ...]:
@@ -51,15 +71,24 @@ def resolve(robot: str | Path) -> Path:
     """The description file of a robot name or path."""
     text = str(robot)
     path = Path(text)
-    if path.suffix.lower() in (".yaml", ".yml", ".urdf") or os.sep in text:
+    if not text.isprintable() or len(text) > 4096:
+        raise UnknownRobotError(f"{text!r:.200}: a robot name or path must be printable text "
+                                "(no newline or control character) of at most 4096 characters")
+    if path.suffix.lower() in SUFFIXES or os.sep in text:
+        if path.suffix.lower() not in SUFFIXES:
+            raise UnknownRobotError(f"{text!r:.200}: a description file must end in "
+                                    f"{', '.join(SUFFIXES)} (got {path.suffix[:40]!r})")
         if not path.is_file():
             raise UnknownRobotError(f"{text}: no such description file")
         return path.resolve()
     candidate = robots_dir() / f"{text}.yaml"
     if candidate.is_file():
         return candidate
-    names = ", ".join(available()) or "(none)"
-    raise UnknownRobotError(f"unknown robot {text!r}; robots in {robots_dir()}: {names}; "
+    known = available()
+    close = difflib.get_close_matches(text, known, n=3, cutoff=0.6)
+    hint = f"did you mean {' or '.join(repr(c) for c in close)}? " if close else ""
+    names = ", ".join(known) or "(none)"
+    raise UnknownRobotError(f"unknown robot {text!r}; {hint}robots in {robots_dir()}: {names}; "
                             "or give a path to a .yaml or .urdf file")
 
 
@@ -120,34 +149,48 @@ def load_yaml(path: Path) -> dict[str, Any]:
 
 
 def read(robot: str | Path, base: str | None = None, tip: str | None = None,
-         check_dynamics: bool = True) -> Chain:
+         check_dynamics: bool = True, inertia_check: str | None = None) -> Chain:
     """Read and validate the description of ``robot`` (a name in robots/ or a path).
 
-    base, tip: URDF link names that override the file's choice. Besides the per-field checks,
-    the mass matrix must be non-singular (every joint moves some mass or inertia); that check
-    costs ~0.1 s, so the build runs it only when it (re)builds (check_dynamics=False here).
+    base, tip: URDF link names that override the file's choice. inertia_check: "strict" or
+    "semidefinite" (see description.check_inertial); it wins over a YAML's ``inertia_check:``
+    key; None: the CLI's --inertia-check if one is active, else the file's key, else strict.
+    Besides the per-field checks, M(q) and G(q) must be finite and M non-singular (every joint
+    moves some mass or inertia); the build runs that check only when it (re)builds
+    (check_dynamics=False here).
     """
-    chain = _read(robot, base, tip)
+    if inertia_check is None:
+        inertia_check = _INERTIA_CHECK.get()
+    chain = _read(robot, base, tip, inertia_check)
     if check_dynamics:
-        from .reference import check_mass_matrix
+        from .validate import check_mass_matrix
         check_mass_matrix(chain)
     return chain
 
 
-def _read(robot: str | Path, base: str | None, tip: str | None) -> Chain:
+def _robot_name(data: dict[str, Any], path: Path) -> str:
+    """The robot name: the YAML's `name:` when given (the file name is then irrelevant), else
+    the file stem, which must then be a valid name itself."""
+    if "name" in data:
+        return check_robot_name(data["name"], path, "name")
+    return check_robot_name(path.stem, path, "name", fix=(
+        f"add 'name: {safe_name_suggestion(path.stem)}' to the file (the name names the build "
+        "and the generated symbols; the file name is then free)"))
+
+
+def _read(robot: str | Path, base: str | None, tip: str | None, inertia_check: str | None) -> Chain:
     path = resolve(robot)
     base = _link_name(base, path, "--base")
     tip = _link_name(tip, path, "--tip")
     if path.suffix.lower() == ".urdf":
-        name = check_robot_name(path.stem, path, "file name")
-        return chain_from_urdf(parse_urdf(path), name, base, tip, source=path)
+        name = check_robot_name(path.stem, path, "file name", fix=(
+            f"rename the file (e.g. {safe_name_suggestion(path.stem)}.urdf) or describe it with "
+            f"a YAML file holding 'name: {safe_name_suggestion(path.stem)}' and 'urdf: {path.name}'"))
+        mode = inertia_mode({}, path, inertia_check)
+        return chain_from_urdf(parse_urdf(path), name, base, tip, source=path,
+                               inertia_check=mode, inertia_hint=URDF_INERTIA_HINT)
     data = load_yaml(path)
-    name = data.get("name", path.stem)
-    check_robot_name(name, path, "name")
-    if name != path.stem:
-        raise DescriptionError(path, "name", f"name {name!r} differs from the file name "
-                               f"{path.stem!r}; the build folder is named after the robot, so "
-                               "they must agree (rename the file or drop 'name')")
+    name = _robot_name(data, path)
     if "urdf" in data:
         mapping(data, path, "", URDF_TOP_KEYS)
         if not isinstance(data["urdf"], str):
@@ -155,16 +198,17 @@ def _read(robot: str | Path, base: str | None, tip: str | None) -> Chain:
         urdf_path = (path.parent / data["urdf"]).resolve()
         if not urdf_path.is_file():
             raise DescriptionError(path, "urdf", f"file {data['urdf']!r} not found next to the YAML")
-        gravity = vector3(data.get("gravity", [0.0, 0.0, -9.81]), path, "gravity")
-        mode = inertia_mode(data, path)
+        gravity = gravity_vector(data.get("gravity", [0.0, 0.0, -9.81]), path)
+        mode = inertia_mode(data, path, inertia_check)
         return chain_from_urdf(parse_urdf(urdf_path), name,
                                base or _link_name(data.get("base"), path, "base"),
                                tip or _link_name(data.get("tip"), path, "tip"), gravity,
                                joint_extras(data.get("joints"), path), source=path,
-                               info=_info(data, path), inertia_check=mode)
+                               info=_info(data, path), inertia_check=mode,
+                               inertia_hint=yaml_inertia_hint(path))
     if base or tip:
         raise DescriptionError(path, "base/tip", "--base and --tip apply to URDF descriptions only")
     if "convention" not in data:
         raise DescriptionError(path, "convention", "missing; a DH table needs 'convention: standard' "
                                "or 'convention: modified' (or give 'urdf:' for a URDF robot)")
-    return read_dh(data, path, name)
+    return read_dh(data, path, name, inertia_check)

@@ -19,7 +19,9 @@ from defusedxml import DefusedXmlException
 from defusedxml import ElementTree as SafeET
 from xml.etree.ElementTree import Element, ParseError
 
-from .description import INF, Chain, Inertial, Joint, check_chain, check_inertial, number
+from .description import (ANGLE_MAX, AXIS_MAX, INERTIA_MAX, INF, JOINT_MAX, LENGTH_MAX, MASS_MAX,
+                          POSITION_LIMIT_MAX, URDF_INERTIA_HINT, Chain, Inertial, Joint, check_chain,
+                          check_inertial, element_name, number)
 from .errors import DescriptionError
 from .transforms import Step, axis_angle_matrix, rpy_matrix, steps_matrix, xyz_rpy_steps
 
@@ -57,9 +59,14 @@ class UrdfTree:
     root: str
 
 
-def _floats(text: str | None, count: int, src: Path, where: str, default: list[float]) -> list[float]:
+def _floats(text: str | None, count: int, src: Path, where: str, default: list[float],
+            limit: float) -> list[float]:
+    """``count`` finite numbers separated by spaces, each with |x| <= limit."""
     if text is None:
         return list(default)
+    if len(text) > 400:
+        raise DescriptionError(src, where, f"attribute is {len(text)} characters long; expected "
+                               f"{count} number{'s' if count > 1 else ''}")
     parts = text.split()
     try:
         values = [float(p) for p in parts]
@@ -67,20 +74,24 @@ def _floats(text: str | None, count: int, src: Path, where: str, default: list[f
         raise DescriptionError(src, where, f"expected {count} number{'s' if count > 1 else ''}, got {text!r:.80}") from None
     if len(values) != count or not all(math.isfinite(v) for v in values):
         raise DescriptionError(src, where, f"expected {count} finite number{'s' if count > 1 else ''}, got {text!r:.80}")
+    for v in values:
+        if abs(v) > limit:
+            raise DescriptionError(src, where, f"{v:g} is out of range; valid: |value| <= {limit:g} "
+                                   "(see 'Bounds' in robots/README.md)")
     return values
 
 
 def _origin(el: Element | None, src: Path, where: str) -> tuple[list[float], list[float]]:
     if el is None:
         return [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
-    return (_floats(el.get("xyz"), 3, src, f"{where}/origin@xyz", [0, 0, 0]),
-            _floats(el.get("rpy"), 3, src, f"{where}/origin@rpy", [0, 0, 0]))
+    return (_floats(el.get("xyz"), 3, src, f"{where}/origin@xyz", [0, 0, 0], LENGTH_MAX),
+            _floats(el.get("rpy"), 3, src, f"{where}/origin@rpy", [0, 0, 0], ANGLE_MAX))
 
 
-def _attr(el: Element | None, key: str, src: Path, where: str, default: float) -> float:
+def _attr(el: Element | None, key: str, src: Path, where: str, default: float, limit: float) -> float:
     if el is None or el.get(key) is None:
         return default
-    return _floats(el.get(key), 1, src, f"{where}@{key}", [default])[0]
+    return _floats(el.get(key), 1, src, f"{where}@{key}", [default], limit)[0]
 
 
 def parse_urdf(path: Path) -> UrdfTree:
@@ -101,9 +112,10 @@ def parse_urdf(path: Path) -> UrdfTree:
     links: dict[str, Inertial] = {}
     for el in root_el.findall("link"):
         name = el.get("name")
-        where = f"link[{name}]"
         if not name:
             raise DescriptionError(src, "link", "a <link> has no name attribute")
+        element_name(name, src, "link", "link")
+        where = f"link[{name}]"
         if name in links:
             raise DescriptionError(src, where, "link name used twice")
         links[name] = _inertial(el.find("inertial"), src, where)
@@ -115,6 +127,7 @@ def parse_urdf(path: Path) -> UrdfTree:
         name = el.get("name")
         if not name:
             raise DescriptionError(src, "joint", "a <joint> has no name attribute")
+        element_name(name, src, "joint", "joint")
         where = f"joint[{name}]"
         if name in joints:
             raise DescriptionError(src, where, "joint name used twice")
@@ -136,7 +149,7 @@ def parse_urdf(path: Path) -> UrdfTree:
                                    f"and {name!r}; a URDF must be a tree (closed loops are not supported)")
         xyz, rpy = _origin(el.find("origin"), src, where)
         axis = np.array(_floats(el.find("axis").get("xyz") if el.find("axis") is not None else None,
-                                3, src, f"{where}/axis@xyz", [1, 0, 0]))
+                                3, src, f"{where}/axis@xyz", [1, 0, 0], AXIS_MAX))
         if jtype in MOVING:
             norm = np.linalg.norm(axis)
             if norm < 1e-12:
@@ -144,23 +157,23 @@ def parse_urdf(path: Path) -> UrdfTree:
             axis = axis / norm
         limit = el.find("limit")
         dyn = el.find("dynamics")
-        lower = _attr(limit, "lower", src, f"{where}/limit", -INF)
-        upper = _attr(limit, "upper", src, f"{where}/limit", INF)
+        lower = _attr(limit, "lower", src, f"{where}/limit", -INF, POSITION_LIMIT_MAX)
+        upper = _attr(limit, "upper", src, f"{where}/limit", INF, POSITION_LIMIT_MAX)
         # Continuous joints have no position limits; a revolute joint without <limit> (or without
         # lower/upper) is taken as unlimited rather than URDF's literal default of 0..0.
         if jtype == "continuous" or (jtype == "revolute" and limit is None):
             lower, upper = -INF, INF
         for key, tag in (("velocity", limit), ("effort", limit), ("damping", dyn), ("friction", dyn)):
-            if _attr(tag, key, src, where, 0.0) < 0:
+            if tag is not None and _attr(tag, key, src, f"{where}/{tag.tag}", 0.0, JOINT_MAX) < 0:
                 raise DescriptionError(src, f"{where}/{tag.tag}@{key}", "must be >= 0")
         joints[name] = UrdfJoint(
             name=name, type=jtype, parent=parent, child=child, origin=xyz_rpy_steps(xyz, rpy),
             axis=tuple(float(v) for v in axis),  # type: ignore[arg-type]
             lower=lower, upper=upper,
-            velocity=_attr(limit, "velocity", src, f"{where}/limit", INF),
-            effort=_attr(limit, "effort", src, f"{where}/limit", INF),
-            damping=_attr(dyn, "damping", src, f"{where}/dynamics", 0.0),
-            friction=_attr(dyn, "friction", src, f"{where}/dynamics", 0.0),
+            velocity=_attr(limit, "velocity", src, f"{where}/limit", INF, JOINT_MAX),
+            effort=_attr(limit, "effort", src, f"{where}/limit", INF, JOINT_MAX),
+            damping=_attr(dyn, "damping", src, f"{where}/dynamics", 0.0, JOINT_MAX),
+            friction=_attr(dyn, "friction", src, f"{where}/dynamics", 0.0, JOINT_MAX),
             mimic=el.find("mimic") is not None)
         parent_joint[child] = name
         children[parent].append(name)
@@ -192,13 +205,13 @@ def _inertial(el: Element | None, src: Path, where: str) -> Inertial:
     mass_el = el.find("mass")
     if mass_el is None or mass_el.get("value") is None:
         raise DescriptionError(src, f"{where}/inertial/mass", "missing <mass value=...>")
-    mass = _floats(mass_el.get("value"), 1, src, f"{where}/inertial/mass@value", [0])[0]
+    mass = _floats(mass_el.get("value"), 1, src, f"{where}/inertial/mass@value", [0], MASS_MAX)[0]
     if mass < 0:
         raise DescriptionError(src, f"{where}/inertial/mass@value", f"must be >= 0 kg, got {mass:g}")
     xyz, rpy = _origin(el.find("origin"), src, f"{where}/inertial")
     ine = el.find("inertia")
     keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
-    vals = {k: _attr(ine, k, src, f"{where}/inertial/inertia", 0.0) for k in keys}
+    vals = {k: _attr(ine, k, src, f"{where}/inertial/inertia", 0.0, INERTIA_MAX) for k in keys}
     tensor = np.array([[vals["ixx"], vals["ixy"], vals["ixz"]],
                        [vals["ixy"], vals["iyy"], vals["iyz"]],
                        [vals["ixz"], vals["iyz"], vals["izz"]]])
@@ -242,8 +255,12 @@ def chain_from_urdf(tree: UrdfTree, name: str, base: str | None = None, tip: str
                     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81),
                     extras: dict[str, dict[str, float]] | None = None,
                     source: Path | None = None, info: tuple[tuple[str, str], ...] = (),
-                    inertia_check: str = "strict") -> Chain:
-    """Cut the chain from ``base`` to ``tip`` out of the tree; see the module docstring."""
+                    inertia_check: str = "strict", inertia_hint: str = URDF_INERTIA_HINT) -> Chain:
+    """Cut the chain from ``base`` to ``tip`` out of the tree; see the module docstring.
+
+    inertia_check: mode of :func:`description.check_inertial`; inertia_hint: how the user
+    relaxes it for the file at hand (a URDF given directly or a YAML wrapping it).
+    """
     src = source or tree.source
     base = base or tree.root
     if base not in tree.links:
@@ -320,7 +337,8 @@ def chain_from_urdf(tree: UrdfTree, name: str, base: str | None = None, tip: str
             cur, T = stack.pop()
             if tree.links[cur].mass > 0 or np.any(tree.links[cur].tensor()):
                 parts.append((T, check_inertial(tree.links[cur], tree.source,
-                                                f"link[{cur}]/inertial", inertia_check)))
+                                                f"link[{cur}]/inertial", inertia_check,
+                                                inertia_hint, sep="/")))
             for jn in tree.children[cur]:
                 if jn in next_chain_joint:
                     continue
@@ -342,16 +360,18 @@ def joint_extras(value: Any, src: Path) -> dict[str, dict[str, float]]:
                                "{armature, friction: {viscous, coulomb}}")
     out: dict[str, dict[str, float]] = {}
     for jname, spec in value.items():
+        element_name(jname, src, "joints", "joint")
         f = f"joints.{jname}"
         if not isinstance(spec, dict) or set(spec) - {"armature", "friction"}:
             raise DescriptionError(src, f, "valid keys: armature, friction")
-        entry = {"armature": number(spec.get("armature", 0.0), src, f"{f}.armature", minimum=0)}
+        entry = {"armature": number(spec.get("armature", 0.0), src, f"{f}.armature", minimum=0,
+                                    limit=JOINT_MAX)}
         fr = spec.get("friction") or {}
         if not isinstance(fr, dict) or set(fr) - {"viscous", "coulomb"}:
             raise DescriptionError(src, f"{f}.friction", "valid keys: viscous, coulomb")
         for k in ("viscous", "coulomb"):
             if k in fr:
-                entry[k] = number(fr[k], src, f"{f}.friction.{k}", minimum=0)
+                entry[k] = number(fr[k], src, f"{f}.friction.{k}", minimum=0, limit=JOINT_MAX)
         out[str(jname)] = entry
     return out
 
