@@ -115,8 +115,9 @@ class _Parser:
             return math.pi
         if value == "(":
             inner = self.nested(self.expr)
-            if self.take()[1] != ")":
+            if self.peek() != ")":
                 raise ArithmeticTextError("expected ')'")
+            self.take()
             return inner
         raise ArithmeticTextError(f"unexpected {value!r}")
 

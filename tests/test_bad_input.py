@@ -237,3 +237,186 @@ def test_bad_inertia_on_a_link_fixed_to_the_base_is_ignored(tmp_path: Path):
     path = tmp_path / "arm.urdf"
     path.write_text(text)
     assert generator.read(path).n == 1
+
+
+# --- Issue 8 / 10: hostile names, overflowing numbers, arithmetic, limits --------------------
+
+def _write(tmp_path: Path, filename: str, text: str) -> Path:
+    path = tmp_path / filename
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("filename", ['arm.x"""\ngetattr(__import__(\'os\'),\'system\')(\'echo X > PWNED\')\n"""',
+                                      "arm2.x\\N", "arm\nx.yaml"])
+def test_hostile_file_names_are_refused(filename, tmp_path: Path):
+    path = _write(tmp_path, filename, dh(GOOD_ROW))
+    with pytest.raises(UnknownRobotError, match="description file must end in|printable"):
+        generator.read(path)
+
+
+@pytest.mark.parametrize("stem", ['arm"x', "arm\\N", "my-arm"])
+def test_invalid_stem_without_name_says_how_to_fix_it(stem, tmp_path: Path):
+    path = _write(tmp_path, stem + ".yaml", dh(GOOD_ROW))
+    with pytest.raises(DescriptionError, match="not a valid identifier") as info:
+        generator.read(path)
+    assert "add 'name: " in str(info.value)
+    fixed = str(info.value).split("add 'name: ")[1].split("'")[0]
+    path.write_text(f"name: {fixed}\n" + dh(GOOD_ROW))
+    assert generator.read(path).name == fixed
+
+
+def test_name_key_wins_over_the_file_name(tmp_path: Path):
+    """A copied file keeps working: `name:` names the robot and its build folder."""
+    path = _write(tmp_path, "copy of-arm (2).yaml", "name: my_arm\n" + dh(GOOD_ROW))
+    result = generator.generate(path, out=tmp_path / "gen", verbose=False)
+    assert result.chain.name == "my_arm" and result.folder.name == "my_arm"
+
+
+@pytest.mark.parametrize("name", ["__x", "_Bool2", "_X", "int"])
+def test_robot_names_reserved_in_c(name, tmp_path: Path):
+    path = _write(tmp_path, "arm.yaml", f"name: {name}\n" + dh(GOOD_ROW))
+    with pytest.raises(DescriptionError, match="reserved") as info:
+        generator.read(path)
+    assert info.value.field == "name"
+
+
+def test_urdf_with_invalid_stem_suggests_a_fix(tmp_path: Path):
+    path = _write(tmp_path, "my-arm.urdf", CHAIN)
+    with pytest.raises(DescriptionError, match="rename the file") as info:
+        generator.read(path)
+    assert "my_arm.urdf" in str(info.value)
+
+
+OVERFLOW_CASES = {
+    "a": (dh("{a: 1e308}"), "joints[0].a"),
+    "d": (dh("{d: -2e3, a: 0.5}"), "joints[0].d"),
+    "alpha": (dh("{a: 0.5, alpha: 1e200}"), "joints[0].alpha"),
+    "offset": (dh("{a: 0.5, offset: 1e5}"), "joints[0].offset"),
+    "mass": (dh("{a: 0.5, inertial: {mass: 1e308}}"), "joints[0].inertial.mass"),
+    "com": (dh("{a: 0.5, inertial: {mass: 1.0, com: [1e308, 0, 0]}}"), "joints[0].inertial.com[0]"),
+    "inertia": (dh("{a: 0.5, inertial: {mass: 1.0, inertia: {ixx: 1e300, iyy: 1e300, izz: 1e300}}}"),
+                "joints[0].inertial.inertia.ixx"),
+    "gravity": (dh(GOOD_ROW, head="convention: standard\ngravity: [0, 0, -1e308]"), "gravity[2]"),
+    "gravity_norm": (dh(GOOD_ROW, head="convention: standard\ngravity: [900, 900, 0]"), "gravity"),
+    "base_xyz": (dh(GOOD_ROW, head="convention: standard\nbase: {xyz: [0, 0, 1e308]}"), "base.xyz[2]"),
+    "limit": (dh("{a: 0.5, limits: {lower: -1e300, upper: 1.0}}"), "joints[0].limits.lower"),
+    "effort": (dh("{a: 0.5, limits: {effort: 1e300}}"), "joints[0].limits.effort"),
+    "armature": (dh("{a: 0.5, armature: 1e308}"), "joints[0].armature"),
+    "viscous": (dh("{a: 0.5, friction: {viscous: 1e300}}"), "joints[0].friction.viscous"),
+}
+
+
+@pytest.mark.parametrize("case", list(OVERFLOW_CASES))
+def test_magnitudes_are_bounded(case, tmp_path: Path):
+    text, field = OVERFLOW_CASES[case]
+    path = _write(tmp_path, "arm.yaml", text)
+    out = tmp_path / "gen"
+    with pytest.raises(DescriptionError, match="out of range") as info:
+        generator.generate(path, out=out, verbose=False)
+    assert info.value.field == field and "arm.yaml" in str(info.value)
+    assert not out.exists() or not any(out.iterdir())
+
+
+URDF_OVERFLOW = {
+    "origin": (CHAIN.replace('<axis xyz="0 0 1"/>', '<origin xyz="1e308 0 0"/><axis xyz="0 0 1"/>', 1),
+               "joint[j1]/origin@xyz"),
+    "mass": (CHAIN.replace('<mass value="1"/>', '<mass value="1e308"/>', 2), "link[b]/inertial/mass@value"),
+    "com": (CHAIN.replace('<mass value="1"/>', '<origin xyz="0 1e308 0"/><mass value="1"/>', 2),
+            "link[b]/inertial/origin@xyz"),
+    "inertia": (CHAIN.replace('ixx="0.01"', 'ixx="1e300"', 2), "link[b]/inertial/inertia@ixx"),
+    "axis": (CHAIN.replace('<axis xyz="0 0 1"/>', '<axis xyz="0 0 1e308"/>', 1), "joint[j1]/axis@xyz"),
+    "limit": (CHAIN.replace('lower="-1"', 'lower="-1e300"', 1), "joint[j1]/limit@lower"),
+}
+
+
+@pytest.mark.parametrize("case", list(URDF_OVERFLOW))
+def test_urdf_magnitudes_are_bounded(case, tmp_path: Path):
+    text, field = URDF_OVERFLOW[case]
+    path = _write(tmp_path, "arm.urdf", text)
+    with pytest.raises(DescriptionError, match="out of range") as info:
+        generator.read(path)
+    assert info.value.field == field, str(info.value)
+
+
+def test_urdf_errors_name_urdf_elements_not_dh_fields(tmp_path: Path):
+    """An overflow that passes the per-number checks still names the URDF joint, not joints[i]."""
+    # massless end: the singular-M message names the URDF joint element
+    text = CHAIN.replace('<link name="l2"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" '
+                         'izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>', '<link name="l2"/>')
+    path = _write(tmp_path, "arm.urdf", text)
+    with pytest.raises(DescriptionError, match="singular") as info:
+        generator.read(path)
+    assert info.value.field == "joint[j2]" and "joints[" not in str(info.value)
+    # a non-unit axis reaching check_chain (a DH reader never produces one; build it directly)
+    from dataclasses import replace
+    from generator.description import check_chain
+    chain = generator.read(_write(tmp_path, "arm2.urdf", CHAIN))
+    bad = replace(chain, joints=(replace(chain.joints[0], axis=(0.0, 0.0, 2.0)),) + chain.joints[1:])
+    with pytest.raises(DescriptionError) as info:
+        check_chain(bad)
+    assert info.value.field == "joint[j1]/axis@xyz" and "joints[" not in str(info.value)
+
+
+def test_mass_matrix_check_refuses_non_finite_before_singular():
+    """An overflow is reported as such, never as 'singular (smallest eigenvalue 3.37e+280)'."""
+    from dataclasses import replace
+    from generator.validate import check_mass_matrix
+    chain = generator.read("planar2")
+    huge = replace(chain, links=tuple(replace(l, mass=1e300, com=(1e300, 0.0, 0.0)) for l in chain.links))
+    with pytest.raises(DescriptionError, match="not finite") as info:
+        check_mass_matrix(huge)
+    assert "singular" not in str(info.value)
+    nan_g = replace(chain, gravity=(float("nan"), 0.0, 0.0))
+    with pytest.raises(DescriptionError, match="not finite"):
+        check_mass_matrix(nan_g)
+
+
+def test_check_stage_is_not_imported_by_the_description_stage():
+    import generator.reference as reference
+    import generator.robots as robots_module
+    assert not hasattr(reference, "check_mass_matrix")
+    import ast
+    for module in ("robots", "validate", "description", "dh", "urdf", "arith"):
+        tree = ast.parse(Path(robots_module.__file__).with_name(f"{module}.py").read_text())
+        imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+        assert not imported & {"reference", "check", "derive", "emit", "build"}, (module, imported)
+
+
+@pytest.mark.parametrize("bad_name", ["j&#10;1", "j&#9;1", "", "x" * 200])
+def test_urdf_joint_names_are_validated(bad_name, tmp_path: Path):
+    path = _write(tmp_path, "arm.urdf", CHAIN.replace('name="j1"', f'name="{bad_name}"'))
+    with pytest.raises(DescriptionError, match="joint name|no name") as info:
+        generator.read(path)
+    assert "arm.urdf" in str(info.value)
+
+
+def test_urdf_link_names_are_validated(tmp_path: Path):
+    path = _write(tmp_path, "arm.urdf", CHAIN.replace('"l2"', '"l&#10;2"'))
+    with pytest.raises(DescriptionError, match="link name"):
+        generator.read(path)
+    with pytest.raises(DescriptionError, match="link name") as info:
+        generator.read(_write(tmp_path, "arm2.urdf", CHAIN), tip="l2\n")
+    assert info.value.field == "--tip"
+
+
+def test_joint_count_is_bounded(tmp_path: Path):
+    from generator.description import MAX_JOINTS
+    rows = [GOOD_ROW] * (MAX_JOINTS + 1)
+    path = _write(tmp_path, "arm.yaml", dh(*rows))
+    with pytest.raises(DescriptionError, match=f"at most {MAX_JOINTS}") as info:
+        generator.read(path)
+    assert info.value.field == "joints"
+    links = ["b"] + [f"l{i}" for i in range(MAX_JOINTS + 1)]
+    joints = [(f"j{i}", links[i], links[i + 1], "revolute") for i in range(MAX_JOINTS + 1)]
+    with pytest.raises(DescriptionError, match=f"at most {MAX_JOINTS}"):
+        generator.read(_write(tmp_path, "chain65.urdf", urdf(links, joints)))
+    assert generator.read(_write(tmp_path, "ok.yaml", dh(*rows[:MAX_JOINTS]))).n == MAX_JOINTS
+
+
+def test_typo_in_robot_name_suggests_close_names():
+    with pytest.raises(UnknownRobotError, match="did you mean 'panda'"):
+        generator.read("pnada")
+    with pytest.raises(UnknownRobotError) as info:
+        generator.read("zzzzqqq")
+    assert "did you mean" not in str(info.value)
