@@ -41,7 +41,8 @@ def generated_dir() -> Path:
 
 # Modules that do not shape the build folder's content; editing them rebuilds nothing.
 _NOT_IN_BUILD = {"__init__.py", "__main__.py", "build.py", "check.py", "errors.py",
-                 "finite_diff.py", "model.py", "reference.py", "_reaper.py", "machine.py"}
+                 "finite_diff.py", "model.py", "reference.py", "_reaper.py", "machine.py",
+                 "validate.py", "identify.py"}
 
 
 def generator_hash() -> str:
@@ -153,17 +154,20 @@ def check_toolchain(root: Path) -> None:
                          "or ROBOTGEN_GENERATED_DIR")
 
 
-def request_of(robot: str | Path, base: str | None, tip: str | None) -> dict[str, Any]:
+def request_of(robot: str | Path, base: str | None, tip: str | None,
+               inertia_check: str | None = None) -> dict[str, Any]:
     """The build request as recorded in the manifest (what `regenerate with` prints)."""
-    return {"robot": str(robot), "base": base, "tip": tip}
+    return {"robot": str(robot), "base": base, "tip": tip, "inertia_check": inertia_check}
 
 
 def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
              out: str | Path | None = None, force: bool = False, verbose: bool = True,
-             progress: Callable[[str], Any] | None = None) -> BuildResult:
+             progress: Callable[[str], Any] | None = None,
+             inertia_check: str | None = None) -> BuildResult:
     """Generate (or reuse) the build of ``robot`` in ``out``/<robot> (default generated/)."""
     t0 = time.perf_counter()
-    chain = robots.read(robot, base, tip, check_dynamics=False)   # checked below if we build
+    chain = robots.read(robot, base, tip, check_dynamics=False,   # checked below if we build
+                        inertia_check=inertia_check)
     say = progress or Progress(chain.name, verbose)
     root = Path(out) if out is not None else generated_dir()
     target = root / folder_name(chain, base, tip)
@@ -173,7 +177,7 @@ def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
         say(f"up to date: {target}")
         return BuildResult(chain, target, True, existing)  # type: ignore[arg-type]
     check_toolchain(root)
-    from .reference import check_mass_matrix
+    from .validate import check_mass_matrix
     check_mass_matrix(chain)          # before anything is written
     with _lock(root, target.name):
         existing = manifest_mod.read(target)    # another process may have built it meanwhile
@@ -183,7 +187,7 @@ def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
         for path in remove_stale_folders(root, target.name):
             say(f"removed {path.name}, left by an interrupted build")
         keep = existing is not None and existing.description_hash == key["description_hash"]
-        _build(chain, target, key, request_of(robot, base, tip), keep, say, t0)
+        _build(chain, target, key, request_of(robot, base, tip, inertia_check), keep, say, t0)
         return BuildResult(chain, target, False, manifest_mod.load(target))
 
 

@@ -17,12 +17,12 @@ LAYERS: dict[str, int] = {}
 for layer, modules in enumerate([
     # 0 description: reading and validating robot files; shared light helpers
     ["errors", "escape", "transforms", "description", "dh", "urdf", "robots", "validate",
-     "machine", "joint_law", "functions", "numbers", "xacro_input", "mjcf", "urdf_writer",
+     "machine", "joint_law", "functions", "arith", "xacro_input", "mjcf", "urdf_writer",
      "parameters"],
     # 1 derivation (SymPy)
     ["program", "derive"],
     # 2 emission (CasADi, templates, compiler)
-    ["casadi_functions", "regressor", "base_parameters", "render", "toolchain", "emit", "c_api",
+    ["casadi_functions", "regressor", "base_parameters", "groups", "render", "toolchain", "emit", "c_api",
      "_reaper", "manifest"],
     # 3 build: the pipeline in one call
     ["build"],
@@ -36,7 +36,7 @@ for layer, modules in enumerate([
 
 # Modules whose module-level imports must not pull in the generator's heavy machinery.
 LIGHT = {"errors", "escape", "transforms", "description", "dh", "urdf", "robots", "validate",
-         "machine", "joint_law", "functions", "numbers", "manifest", "build", "model",
+         "machine", "joint_law", "functions", "arith", "manifest", "build", "model",
          "__init__", "toolchain"}
 HEAVY = {"sympy", "casadi", "jinja2", "mujoco", "xacro", "scipy", "matplotlib"}
 
