@@ -1,10 +1,12 @@
-"""Command line of the robot dynamics generator.
+"""Command line of the robot dynamics generator (installed as ``robot-dyngen``).
 
-    python cli.py generate ROBOT [--base LINK] [--tip LINK] [--out DIR] [--force]
-    python cli.py check ROBOT [--samples N] [--seed S]
-    python cli.py latex ROBOT [--symbolic] [--out DIR]
-    python cli.py list
+    robot-dyngen generate ROBOT [--base LINK] [--tip LINK] [--out DIR] [--force]
+    robot-dyngen check ROBOT [--samples N] [--seed S]
+    robot-dyngen latex ROBOT [--symbolic] [--out DIR]
+    robot-dyngen export ROBOT --out DIR
+    robot-dyngen list [ROBOT | FILE.urdf]
 plus the controller experiments (demo, track, servo, compare) from controllers/commands.py.
+``python cli.py ...`` in a source checkout and ``python -m generator ...`` run the same main.
 ROBOT is a name in robots/ or a path to a .yaml or .urdf description.
 """
 
@@ -12,7 +14,10 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 from typing import Sequence
+
+PROG = "robot-dyngen"
 
 
 def _positive(text: str) -> int:
@@ -38,7 +43,8 @@ def _robot_args(p: argparse.ArgumentParser, out_help: str) -> None:
 
 def cmd_generate(args: argparse.Namespace) -> int:
     from generator.build import generate
-    result = generate(args.robot, base=args.base, tip=args.tip, out=args.out, force=args.force)
+    result = generate(args.robot, base=args.base, tip=args.tip, out=args.out, force=args.force,
+                      verbose=True)
     ops = {k: v["operations"] for k, v in result.manifest["functions"].items()}
     print(f"{result.chain.name}: {result.chain.n} joints -> {result.folder}"
           f"{' (up to date, reused)' if result.reused else ''}")
@@ -49,7 +55,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
 def cmd_check(args: argparse.Namespace) -> int:
     from generator.check import check
     report = check(args.robot, base=args.base, tip=args.tip, out=args.out, samples=args.samples,
-                   seed=args.seed)
+                   seed=args.seed, verbose=True)
     print(report.table())
     return 0 if report.passed else 1
 
@@ -64,6 +70,8 @@ def cmd_latex(args: argparse.Namespace) -> int:
 
 
 def cmd_list(args: argparse.Namespace) -> int:
+    if args.robot is not None:
+        return _list_one(args.robot)
     from generator.robots import available, read, robots_dir
     from generator.errors import GeneratorError
     names = available()
@@ -81,35 +89,118 @@ def cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
+def _list_one(robot: str) -> int:
+    """One description: a URDF's tree (links, joints, chains), or a chain's joints."""
+    from generator.robots import load_yaml, read, resolve
+    path = resolve(robot)
+    urdf = path if path.suffix.lower() == ".urdf" else None
+    if urdf is None:
+        data = load_yaml(path)
+        if isinstance(data.get("urdf"), str):
+            urdf = (path.parent / data["urdf"]).resolve()
+    if urdf is None:
+        chain = read(path)
+        print(f"{path}: {chain.kind} chain, {chain.n} joints {chain.base_link} -> {chain.tip_link}")
+        for name in chain.joint_names:
+            print(f"  {name}")
+        return 0
+    _print_urdf(urdf)
+    return 0
+
+
+def _print_urdf(urdf: Path) -> None:
+    from generator.urdf import MOVING, leaves_below, parse_urdf
+    tree = parse_urdf(urdf)
+    moving = [j for j in tree.joints.values() if j.type in MOVING]
+    print(f"{urdf}: robot {tree.name!r}, {len(tree.links)} links, {len(tree.joints)} joints "
+          f"({len(moving)} moving)")
+    print("links and joints (tree from the root; joint [type] -> child link):")
+
+    def walk(link: str, depth: int) -> None:
+        print(f"  {'  ' * depth}{link}")
+        for name in tree.children[link]:
+            joint = tree.joints[name]
+            print(f"  {'  ' * (depth + 1)}{name} [{joint.type}] ->")
+            walk(joint.child, depth + 2)
+    walk(tree.root, 0)
+    print(f"chains (--base {tree.root} --tip LEAF; any link on a chain can be --base or --tip):")
+    for leaf in leaves_below(tree, tree.root):
+        path, link = [], leaf
+        while link in tree.parent_joint:
+            joint = tree.joints[tree.parent_joint[link]]
+            if joint.type in MOVING:
+                path.append(joint.name)
+            link = joint.parent
+        path.reverse()
+        print(f"  {tree.root} -> {leaf}: {len(path)} moving joints"
+              + (f" ({', '.join(path)})" if path else ""))
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    from generator.export import export
+    result = export(args.robot, args.out, base=args.base, tip=args.tip, build_out=args.build_out,
+                    verbose=True)
+    print(f"{result.robot}: wrote {len(result.files)} files to {result.folder}")
+    print(f"build it: cmake -S {result.folder} -B {result.folder}/build && "
+          f"cmake --build {result.folder}/build")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="cli.py", description="Symbolic-to-code robot dynamics generator")
+    from generator import __version__
+    p = argparse.ArgumentParser(prog=PROG, description="Symbolic-to-code robot dynamics generator: "
+                                "DH table or URDF -> compiled M, C, G, J, Jdot, fk, dynamics")
+    p.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    g = sub.add_parser("generate", help="derive, emit and compile the dynamics of a robot")
-    _robot_args(g, "folder for builds (default generated/)")
+    builds = "folder for builds (default generated/ in a source checkout, else ~/.cache/robot-dyngen)"
+    g = sub.add_parser("generate", help="derive, emit and compile the dynamics of a robot",
+                       description="Read the description, derive M, C, G, J, Jdot, fk and the "
+                       "inverse/forward dynamics with SymPy, emit C, NumPy and CasADi files and "
+                       "compile them into OUT/<robot>/. An up-to-date build is reused.")
+    _robot_args(g, builds)
     g.add_argument("--force", action="store_true", help="rebuild even if up to date")
     g.set_defaults(func=cmd_generate)
-    c = sub.add_parser("check", help="check a robot's generated functions against finite differences")
-    _robot_args(c, "folder for builds (default generated/)")
+    c = sub.add_parser("check", help="check a robot's generated functions against finite differences",
+                       description="Generate (or reuse) the build, then compare its functions at "
+                       "random states with finite differences of independently computed "
+                       "kinematics and energies, plus structural properties (M symmetric positive "
+                       "definite, Mdot - 2C skew). Prints a table; exit status 0 only if all pass.")
+    _robot_args(c, builds)
     c.add_argument("--samples", type=_positive, default=20, help="random states (default 20)")
     c.add_argument("--seed", type=_natural, default=0, help="random seed (default 0)")
     c.set_defaults(func=cmd_check)
-    t = sub.add_parser("latex", help="write the derivation as LaTeX (and PDF with pdflatex)")
-    _robot_args(t, "folder for builds: writes DIR/<robot>/derivation.tex (default generated/)")
+    t = sub.add_parser("latex", help="write the derivation as LaTeX (and PDF with pdflatex)",
+                       description="Write the derivation of a robot as a LaTeX document "
+                       "(derivation.tex, and derivation.pdf where pdflatex is installed).")
+    _robot_args(t, "folder for builds: writes DIR/<robot>/derivation.tex (default as for generate)")
     t.add_argument("--symbolic", action="store_true", help="parameters as symbols, not numbers")
     t.set_defaults(func=cmd_latex)
-    ls = sub.add_parser("list", help="list the robots in robots/")
+    e = sub.add_parser("export", help="write a self-contained C/CMake project of a robot's dynamics",
+                       description="Generate (or reuse) the build, then write into OUT a folder "
+                       "that needs no Python: the generated C, a documented header, a C++ Eigen "
+                       "header, a CMake project (static and shared library, "
+                       "find_package(<robot>_dynamics)), an example program and the licence and "
+                       "source of the description.")
+    e.add_argument("robot", metavar="ROBOT", help="name in robots/ or path to a .yaml/.urdf file")
+    e.add_argument("--out", metavar="DIR", required=True, help="the export folder to write")
+    e.add_argument("--base", metavar="LINK", help="base link of a URDF chain")
+    e.add_argument("--tip", metavar="LINK", help="tip link of a URDF chain")
+    e.add_argument("--build-out", metavar="DIR", help=builds)
+    e.set_defaults(func=cmd_export)
+    ls = sub.add_parser("list", help="list the robots in robots/, or the links and chains of one file",
+                        description="Without an argument: the robots in robots/. With a robot or "
+                        "a .urdf file: its links and joints as a tree and the chains from the root "
+                        "to every leaf, to choose --base and --tip.")
+    ls.add_argument("robot", metavar="ROBOT", nargs="?", help="a robot name or description file")
     ls.set_defaults(func=cmd_list)
-    try:
-        from controllers.commands import add_commands
-    except ImportError:
-        add_commands = None
-    if add_commands is not None:
-        add_commands(sub)
+    from controllers.commands import add_commands   # an error here is a bug: let it show
+    add_commands(sub)
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line with ``argv`` (default sys.argv[1:]); returns the exit status."""
     from generator.errors import GeneratorError
     args = parser().parse_args(argv)
     try:

@@ -33,19 +33,21 @@ def available() -> list[str]:
 
 
 def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
-             out: str | Path | None = None, force: bool = False, verbose: bool = True):
+             out: str | Path | None = None, force: bool = False, verbose: bool = False):
     """Generate (or reuse) the build of ``robot``; returns a BuildResult (folder, manifest)."""
     from .build import generate as _generate
     return _generate(robot, base=base, tip=tip, out=out, force=force, verbose=verbose)
 
 
 def load(robot: str | Path, base: str | None = None, tip: str | None = None,
-         out: str | Path | None = None, verbose: bool = True):
+         out: str | Path | None = None, verbose: bool = False):
     """Generate or reuse the build of ``robot`` and return its compiled :class:`Model`.
 
     robot: a name in robots/ (see ``available()``) or a path to a .yaml or .urdf file.
     base, tip: URDF link names overriding the description's choice.
-    out: the folder that holds builds (default generated/, or $ROBOTGEN_GENERATED_DIR).
+    out: the folder that holds builds (default: generated/ in a source checkout, else the
+        per-user cache ~/.cache/robot-dyngen; $ROBOTGEN_GENERATED_DIR moves it).
+    verbose: print the build's progress to stderr (it always goes to the logger "robot_dyngen").
     """
     from .build import generate as _generate
     from .model import Model

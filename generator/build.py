@@ -10,6 +10,7 @@ from __future__ import annotations
 import fcntl
 import hashlib
 import json
+import logging
 import os
 import re
 import sys
@@ -26,8 +27,21 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 
 
 def generated_dir() -> Path:
-    """The generated/ folder; ROBOTGEN_GENERATED_DIR moves it."""
-    return Path(os.environ.get("ROBOTGEN_GENERATED_DIR", REPO_ROOT / "generated"))
+    """The folder that holds builds; $ROBOTGEN_GENERATED_DIR moves it.
+
+    In a source checkout (pyproject.toml next to generator/) it is the repository's generated/;
+    an installed package never writes into site-packages but into the per-user cache,
+    $XDG_CACHE_HOME/robot-dyngen (an absolute XDG_CACHE_HOME only, as the XDG spec says),
+    else ~/.cache/robot-dyngen.
+    """
+    env = os.environ.get("ROBOTGEN_GENERATED_DIR")
+    if env:
+        return Path(env)
+    if (REPO_ROOT / "pyproject.toml").is_file():
+        return REPO_ROOT / "generated"
+    xdg = os.environ.get("XDG_CACHE_HOME", "")
+    cache = Path(xdg) if os.path.isabs(xdg) else Path.home() / ".cache"
+    return cache / "robot-dyngen"
 
 
 # Modules that do not shape the build folder's content; editing them rebuilds nothing.
@@ -62,12 +76,18 @@ class BuildResult:
 
 
 class Progress:
-    """Prints '[robot] stage ... (time)' lines to stderr."""
+    """'[robot] stage ... (time)' lines: to stderr when enabled, always to the logger.
 
-    def __init__(self, robot: str, enabled: bool = True) -> None:
+    The library is quiet by default (a controller script that calls generator.load prints
+    nothing); the CLI enables it. The same lines go to logging.getLogger("robot_dyngen") at
+    level INFO, for applications that route their logs.
+    """
+
+    def __init__(self, robot: str, enabled: bool = False) -> None:
         self.robot, self.enabled = robot, enabled
 
     def __call__(self, message: str) -> None:
+        logging.getLogger("robot_dyngen").info("[%s] %s", self.robot, message)
         if self.enabled:
             print(f"[{self.robot}] {message}", file=sys.stderr, flush=True)
 
@@ -109,7 +129,7 @@ def folder_name(chain: Chain, base: str | None, tip: str | None) -> str:
 
 
 def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
-             out: str | Path | None = None, force: bool = False, verbose: bool = True,
+             out: str | Path | None = None, force: bool = False, verbose: bool = False,
              progress: Callable[[str], Any] | None = None) -> BuildResult:
     """Generate (or reuse) the build of ``robot`` in ``out``/<robot> (default generated/)."""
     t0 = time.perf_counter()

@@ -38,8 +38,17 @@ def _info(data: dict[str, Any], path: Path) -> tuple[tuple[str, str], ...]:
 
 
 def robots_dir() -> Path:
-    """The robots/ folder; ROBOTGEN_ROBOTS_DIR moves it."""
-    return Path(os.environ.get("ROBOTGEN_ROBOTS_DIR", REPO_ROOT / "robots"))
+    """The folder of robot descriptions; $ROBOTGEN_ROBOTS_DIR moves it.
+
+    In a source checkout (pyproject.toml next to generator/) it is the repository's robots/;
+    in an installed package it is the copy shipped as package data (generator/robot_files/).
+    """
+    env = os.environ.get("ROBOTGEN_ROBOTS_DIR")
+    if env:
+        return Path(env)
+    if (REPO_ROOT / "pyproject.toml").is_file() and (REPO_ROOT / "robots").is_dir():
+        return REPO_ROOT / "robots"
+    return Path(__file__).resolve().parent / "robot_files"
 
 
 def available() -> list[str]:
