@@ -154,13 +154,18 @@ def test_export_example_matches_python_model(installed, models):
 
 _CONSUMER_CMAKE = """\
 cmake_minimum_required(VERSION 3.14)
-project(consumer LANGUAGES C CXX)
+project(consumer LANGUAGES C)
+include(CheckLanguage)
+check_language(CXX)
+if(CMAKE_CXX_COMPILER)
+  enable_language(CXX)
+endif()
 find_package({r}_dynamics REQUIRED)
 add_executable(consumer_shared consumer.c)
 target_link_libraries(consumer_shared PRIVATE {r}_dynamics::{r}_dynamics)
 add_executable(consumer_static consumer.c)
 target_link_libraries(consumer_static PRIVATE {r}_dynamics::{r}_dynamics_static)
-if(TARGET {r}_dynamics::eigen)
+if(TARGET {r}_dynamics::eigen AND CMAKE_CXX_COMPILER)
   add_executable(consumer_eigen consumer.cpp)
   target_link_libraries(consumer_eigen PRIVATE {r}_dynamics::eigen)
 endif()
@@ -257,7 +262,8 @@ def test_find_package_consumer_matches_python_model(consumer, models, kind):
 def test_eigen_header_consumer_matches_python_model(consumer, models):
     exe = consumer / "consumer_eigen"
     if not exe.exists():
-        pytest.skip("Eigen3 not found by CMake (apt-get install libeigen3-dev): C++ header not tested")
+        pytest.skip("Eigen3 or a C++ compiler not found by CMake (apt-get install libeigen3-dev "
+                    "g++): the C++ header is not tested")
     _check_consumer(exe, models(ROBOT))
 
 
