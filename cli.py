@@ -13,6 +13,7 @@ ROBOT is a name in robots/ or a path to a .yaml or .urdf description.
 from __future__ import annotations
 
 import argparse
+import logging
 import sys
 from pathlib import Path
 from typing import Sequence
@@ -44,7 +45,7 @@ def _robot_args(p: argparse.ArgumentParser, out_help: str) -> None:
 def cmd_generate(args: argparse.Namespace) -> int:
     from generator.build import generate
     result = generate(args.robot, base=args.base, tip=args.tip, out=args.out, force=args.force,
-                      verbose=True)
+                      verbose=False)      # progress comes through the logger (see main)
     ops = {k: v["operations"] for k, v in result.manifest["functions"].items()}
     print(f"{result.chain.name}: {result.chain.n} joints -> {result.folder}"
           f"{' (up to date, reused)' if result.reused else ''}")
@@ -55,7 +56,7 @@ def cmd_generate(args: argparse.Namespace) -> int:
 def cmd_check(args: argparse.Namespace) -> int:
     from generator.check import check
     report = check(args.robot, base=args.base, tip=args.tip, out=args.out, samples=args.samples,
-                   seed=args.seed, verbose=True)
+                   seed=args.seed, verbose=False)
     print(report.table())
     return 0 if report.passed else 1
 
@@ -138,8 +139,7 @@ def _print_urdf(urdf: Path) -> None:
 
 def cmd_export(args: argparse.Namespace) -> int:
     from generator.export import export
-    result = export(args.robot, args.out, base=args.base, tip=args.tip, build_out=args.build_out,
-                    verbose=True)
+    result = export(args.robot, args.out, base=args.base, tip=args.tip, build_out=args.build_out)
     print(f"{result.robot}: wrote {len(result.files)} files to {result.folder}")
     print(f"build it: cmake -S {result.folder} -B {result.folder}/build && "
           f"cmake --build {result.folder}/build")
@@ -199,10 +199,25 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+class _Stderr(logging.Handler):
+    """Log records as plain lines on the current sys.stderr (looked up at each record)."""
+
+    def emit(self, record: logging.LogRecord) -> None:
+        print(self.format(record), file=sys.stderr, flush=True)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line with ``argv`` (default sys.argv[1:]); returns the exit status."""
+    """Run the command line with ``argv`` (default sys.argv[1:]); returns the exit status.
+
+    The library is quiet; here its progress lines (logger "robot_dyngen", level INFO) are shown
+    on stderr for every command, including the controller experiments.
+    """
     from generator.errors import GeneratorError
     args = parser().parse_args(argv)
+    log = logging.getLogger("robot_dyngen")
+    handler, level = _Stderr(), log.level
+    log.addHandler(handler)
+    log.setLevel(logging.INFO)
     try:
         return int(args.func(args) or 0)
     except GeneratorError as exc:
@@ -214,6 +229,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    finally:
+        log.removeHandler(handler)
+        log.setLevel(level)
 
 
 if __name__ == "__main__":
