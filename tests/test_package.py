@@ -186,6 +186,9 @@ def test_installed_wheel_works_from_another_folder(wheel, tmp_path):
                            cwd=work, env=env, capture_output=True, text=True, check=True).stdout
     assert all(line.startswith(str(venv)) for line in where.split()), where
     assert "panda" in run("list").stdout
+    dash_m = subprocess.run([str(venv / "bin" / "python"), "-m", "generator", "--version"], cwd=work,
+                            env=env, capture_output=True, text=True, timeout=120)
+    assert dash_m.stdout.strip() == f"robot-dyngen {generator.__version__}", dash_m.stderr
     assert run("--version").stdout.strip() == f"robot-dyngen {generator.__version__}"
     gen = run("generate", "panda")
     assert str(tmp_path / "cache" / "robot-dyngen" / "panda") in gen.stdout
