@@ -3,6 +3,7 @@
 Writes, into a temporary folder that is moved into place only when everything succeeded:
   <robot>_<name>.c/.h         CasADi-generated C, one file per function; <robot>.h includes all
   <robot>_wrap.c              plain entry points <robot>_<name>_eval / _batch (templates/)
+  <robot>_api.h               their documented prototypes, sizes, storage order (c_api.py)
   lib<robot>.so               the two compiled (for C users and the ctypes fallback)
   <robot>_pyext.c             CPython extension table (templates/), with robotgen_pyext.h
   _<robot>_<tag>.so           <robot>.c and <robot>_pyext.c compiled against the Python and
@@ -24,7 +25,7 @@ import time
 from pathlib import Path
 from typing import Any, Callable
 
-from . import escape, manifest as manifest_mod, render, toolchain
+from . import c_api, escape, manifest as manifest_mod, render, toolchain
 from .casadi_functions import FunctionSpec
 from .description import Chain
 from .manifest import FunctionEntry, Manifest
@@ -165,6 +166,11 @@ def write_build(chain: Chain, specs: dict[str, FunctionSpec], target: Path, key:
         ctx = render.context(chain, specs, command,
                              key["description_hash"], module, tag)
         files = c_files + render.render_all(ctx, tmp, extension is not None)
+        table = {name: {"inputs": s.inputs, "outputs": s.outputs, "vector": s.vector, "doc": s.doc}
+                 for name, s in specs.items()}
+        (tmp / f"{robot}_api.h").write_text(c_api.render_header(
+            robot, chain.n, table, chain.joint_names, dict(chain.info), banner))
+        files.append(f"{robot}_api.h")
         (tmp / "casadi").mkdir()
         for name, spec in specs.items():
             spec.function.save(str(tmp / "casadi" / f"{name}.casadi"))
