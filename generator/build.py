@@ -71,9 +71,9 @@ def generator_hash() -> str:
     return h.hexdigest()
 
 
-def build_key(chain: Chain) -> dict[str, Any]:
+def build_key(chain: Chain, group: str = "core") -> dict[str, Any]:
     return {"format_version": FORMAT_VERSION, "description_hash": chain.content_hash(),
-            "generator_hash": generator_hash(), "tools": toolchain.tool_versions()}
+            "generator_hash": generator_hash(), "tools": toolchain.tool_versions(), "group": group}
 
 
 @dataclass(frozen=True)
@@ -143,15 +143,15 @@ def is_up_to_date(folder: Path, manifest: Manifest | None, key: dict[str, Any]) 
     """Same key, and every recorded artifact is present with its recorded content hash."""
     if manifest is None or manifest.key() != key:
         return False
-    if not manifest.artifacts or set(manifest.functions) != set(_function_names()):
+    if not manifest.artifacts or set(manifest.functions) != set(_function_names(manifest.group)):
         return False
     return all(manifest_mod.artifact_problem(folder, manifest, name) is None
                for name in manifest.artifacts)
 
 
-def _function_names() -> list[str]:
-    from .functions import FUNCTIONS
-    return [f.name for f in FUNCTIONS]
+def _function_names(group: str) -> list[str]:
+    from .functions import group as functions_of
+    return [f.name for f in functions_of(group)]
 
 
 def folder_name(chain: Chain, base: str | None, tip: str | None) -> str:
@@ -236,5 +236,54 @@ def _build(chain: Chain, target: Path, key: dict[str, Any], request: dict[str, A
     say(f"casadi: {len(specs)} functions, operations M {ops['M']}, C {ops['C']}, "
         f"G {ops['G']} ({timings['casadi']:.2f} s); compiling next")
     write_build(chain, specs, target, key, timings, len(dyn.program), say, request,
-                keep_documents)
+                keep_documents, data=core_data(chain))
     say(f"done: {target} ({time.perf_counter() - t0:.2f} s in all)")
+
+
+def core_data(chain: Chain) -> dict[str, Any]:
+    """Numbers the runtime model needs beside the functions: the standard inertial parameters
+    (docs/conventions.md order) and the tip frame in the last link frame (for payloads)."""
+    from .parameters import parameter_names, standard_parameters
+    from .transforms import steps_matrix
+    return {"parameters": standard_parameters(chain).tolist(),
+            "joint_parameters": standard_parameters(chain, joints=True)[10 * chain.n:].tolist(),
+            "parameter_names": list(parameter_names(chain, joints=True)),
+            "tool": [list(map(float, row)) for row in steps_matrix(chain.tool)]}
+
+
+def generate_group(core: Path, group: str, manifest: Manifest, verbose: bool = False,
+                   force: bool = False) -> BuildResult:
+    """Generate (or reuse) the on-demand function group ``group`` (functions.GROUPS) of the
+    core build in ``core``, into ``core``/<group>, from the description the core manifest names.
+
+    Serialized with the core build by the same lock, so a rebuild of the core never races it.
+    """
+    request = manifest.request or {}
+    chain = robots.read(manifest.source, request.get("base"), request.get("tip"),
+                        check_dynamics=False, inertia_check=request.get("inertia_check"))
+    say = Progress(chain.name, verbose)
+    target = core / group
+    key = build_key(chain, group)
+    existing = manifest_mod.read(target)
+    if not force and is_up_to_date(target, existing, key):
+        return BuildResult(chain, target, True, existing)  # type: ignore[arg-type]
+    if key["description_hash"] != manifest.description_hash:
+        raise BuildError(f"the description {manifest.source} changed since {core} was built; "
+                         f"regenerate the robot first ({manifest_mod.regenerate_command(manifest)})")
+    check_toolchain(core.parent)
+    with _lock(core.parent, core.name):
+        existing = manifest_mod.read(target)
+        if not force and is_up_to_date(target, existing, key):
+            return BuildResult(chain, target, True, existing)  # type: ignore[arg-type]
+        remove_stale_folders(core, group)
+        from .emit import write_build
+        from .groups import group_specs
+        t0 = time.perf_counter()
+        say(f"{group}: deriving (first use of these functions; the build is kept in {target})")
+        specs, data = group_specs(chain, group, f"{chain.name}_{group}")
+        timings = {"derive": time.perf_counter() - t0}
+        say(f"{group}: {len(specs)} functions ({timings['derive']:.2f} s); compiling next")
+        write_build(chain, specs, target, key, timings, 0, say, request, prefix=f"{chain.name}_{group}",
+                    data=data)
+        say(f"{group}: done ({time.perf_counter() - t0:.2f} s)")
+        return BuildResult(chain, target, False, manifest_mod.load(target))

@@ -39,7 +39,13 @@ class FunctionSpec:
 
     @property
     def operations(self) -> int:
-        return count_operations(self.function)
+        """Arithmetic operations of one call (a graph of calls counted with its callees inlined)."""
+        return count_operations(self.scalar_function)
+
+    @property
+    def scalar_function(self) -> ca.Function:
+        """The function as one SX graph (an MX graph of calls expanded)."""
+        return self.function.expand() if self.function.is_a("MXFunction") else self.function
 
 
 def count_operations(f: ca.Function) -> int:

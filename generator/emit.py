@@ -47,13 +47,12 @@ def extension_names(robot: str, tag: str) -> tuple[str, str]:
     return module, module + ".so"
 
 
-def write_c(chain: Chain, specs: dict[str, FunctionSpec], folder: Path, banner: str) -> list[str]:
+def write_c(robot: str, specs: dict[str, FunctionSpec], folder: Path, banner: str) -> list[str]:
     """One C file per function (<robot>_<name>.c, CasADi's code generator) and <robot>.h that
     declares them all; returns the C file names. Separate translation units compile in parallel,
     and gcc's optimiser is superlinear in the size of one function, so this compiles faster than
     one large file."""
     import casadi as ca
-    robot = chain.name
     comment = f"/* {escape.c_comment(banner)} */\n"
     sources, headers = [], []
     for name, spec in specs.items():
@@ -121,10 +120,11 @@ def limits(chain: Chain) -> dict[str, list[float | None]]:
 
 def make_manifest(chain: Chain, specs: dict[str, FunctionSpec], key: dict[str, Any],
                   request: dict[str, Any], timings: dict[str, float], derivation_size: int,
-                  extension: dict[str, str] | None, artifacts: dict[str, str]) -> Manifest:
+                  extension: dict[str, str] | None, artifacts: dict[str, str], prefix: str,
+                  data: dict[str, Any]) -> Manifest:
     return Manifest(
         description_hash=key["description_hash"], generator_hash=key["generator_hash"],
-        tools=key["tools"], robot=chain.name, kind=chain.kind, source=str(chain.source),
+        tools=key["tools"], robot=prefix, kind=chain.kind, source=str(chain.source),
         request=request, n=chain.n, joint_names=tuple(chain.joint_names),
         base_link=chain.base_link, tip_link=chain.tip_link, gravity=tuple(chain.gravity),
         limits=limits(chain), armature=tuple(j.armature for j in chain.joints),
@@ -134,24 +134,30 @@ def make_manifest(chain: Chain, specs: dict[str, FunctionSpec], key: dict[str, A
                    for name, s in specs.items()},
         artifacts=artifacts, python_extension=extension, derivation_assignments=derivation_size,
         timings_s={k: round(v, 3) for k, v in timings.items()}, info=dict(chain.info),
-        toolchain=toolchain.toolchain_record(), format_version=key["format_version"])
+        toolchain=toolchain.toolchain_record(), group=key["group"], data=data,
+        format_version=key["format_version"])
 
 
 def write_build(chain: Chain, specs: dict[str, FunctionSpec], target: Path, key: dict[str, Any],
                 timings: dict[str, float], derivation_size: int,
                 progress: Callable[[str], Any] | None = None,
-                request: dict[str, Any] | None = None, keep_documents: bool = False) -> Path:
-    """Write every artifact into a temporary folder, then move it to ``target`` atomically."""
+                request: dict[str, Any] | None = None, keep_documents: bool = False,
+                prefix: str | None = None, data: dict[str, Any] | None = None) -> Path:
+    """Write every artifact into a temporary folder, then move it to ``target`` atomically.
+
+    prefix: the C symbol and file prefix (default the robot's name; <robot>_<group> for an
+    on-demand group). data: numbers recorded in the manifest (Manifest.data).
+    """
     say = progress or (lambda msg: None)
     request = request or {"robot": chain.name}
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{target.name}-", dir=target.parent))
-    robot = chain.name
+    robot = prefix or chain.name
     try:
         t = time.perf_counter()
         command = manifest_mod.command_for(request)
         banner = render.banner(chain, command)
-        c_files = write_c(chain, specs, tmp, banner)
+        c_files = write_c(robot, specs, tmp, banner)
         sources = [f for f in c_files if f.endswith(".c")]
         includes, missing = toolchain.python_headers()
         extension: dict[str, str] | None = None
@@ -163,7 +169,7 @@ def write_build(chain: Chain, specs: dict[str, FunctionSpec], target: Path, key:
             shutil.copyfile(CSRC / PYEXT_HEADER, tmp / PYEXT_HEADER)
         else:
             say(f"emit: no Python extension ({missing}); calls from Python will use ctypes")
-        ctx = render.context(chain, specs, command,
+        ctx = render.context(chain, specs, command, robot,
                              key["description_hash"], module, tag)
         files = c_files + render.render_all(ctx, tmp, extension is not None)
         table = {name: {"inputs": s.inputs, "outputs": s.outputs, "vector": s.vector, "doc": s.doc}
@@ -186,7 +192,7 @@ def write_build(chain: Chain, specs: dict[str, FunctionSpec], target: Path, key:
         built = f"lib{robot}.so" + (f" and {extension['file']}" if extension else "")
         say(f"compile: {built} with {' '.join(toolchain.cflags())} ({timings['compile']:.2f} s)")
         manifest = make_manifest(chain, specs, key, request, timings, derivation_size, extension,
-                                 manifest_mod.hash_artifacts(tmp, files))
+                                 manifest_mod.hash_artifacts(tmp, files), robot, data or {})
         (tmp / manifest_mod.FILE_NAME).write_text(manifest.to_json())
         os.chmod(tmp, 0o755)
         _swap_into_place(tmp, target, keep_documents)

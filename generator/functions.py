@@ -117,7 +117,7 @@ _Y = "N m per parameter unit"
 PARAMETER_FUNCTIONS: tuple[FunctionDef, ...] = (
     FunctionDef("regressor", (_q, _qd, _qdd), (Argument("Y", ("n", "p"), _Y),),
                 "Y with tau_rigid = Y pi (pi: 10 standard parameters per link)", "parameters"),
-    FunctionDef("regressor_friction", (_q, _qd, _qdd), (Argument("Y", ("n", "pf"), _Y),),
+    FunctionDef("regressor_friction", (_q, _qd, _qdd), (Argument("Yf", ("n", "pf"), _Y),),
                 "Y with the full inverse dynamics tau = Y pi (13 n: links, then Ia, fv, fc per joint)",
                 "parameters"),
     FunctionDef("regressor_slotine_li", (_q, _qd, _v, _a), (Argument("Y", ("n", "p"), _Y),),

@@ -69,39 +69,49 @@ def _derivative_specs(chain: Chain, prefix: str) -> dict[str, FunctionSpec]:
     core = core_expressions(dynamics(kinematics(chain)))
     n = chain.n
     q, qd, qdd, tau = (core.symbols[k] for k in ("q", "qd", "qdd", "tau"))
-    dt = ca.SX.sym("dt", 1)
     (tau_id,) = core.outputs["inverse_dynamics"]
     (qdd_fd,) = core.outputs["forward_dynamics"]
     (M,) = core.outputs["M"]
-    did = ca.Function("did", [q, qd, qdd], [ca.jacobian(tau_id, q), ca.jacobian(tau_id, qd)])
+    cse = lambda xs: [ca.cse(ca.densify(x)) for x in xs]  # noqa: E731
+    did = ca.Function(f"{prefix}_did", [q, qd, qdd],
+                      cse([ca.jacobian(tau_id, q), ca.jacobian(tau_id, qd)]))
     Minv = cholesky_apply(cholesky_factor(M + ca.diag(core.armature)), ca.SX.eye(n))
     dq_fd, dqd_fd = did(q, qd, qdd_fd)
-    fdd = ca.Function("fdd", [q, qd, tau], [-ca.mtimes(Minv, dq_fd), -ca.mtimes(Minv, dqd_fd), Minv])
-    fd = ca.Function("fd", [q, qd, tau], [qdd_fd])
+    fdd = ca.Function(f"{prefix}_fdd", [q, qd, tau],
+                      cse([-ca.mtimes(Minv, dq_fd), -ca.mtimes(Minv, dqd_fd), Minv]))
+    fd = ca.Function(f"{prefix}_fd", [q, qd, tau], cse([qdd_fd]))
+    # The steps call fd and fdd (MX graphs of calls): the generated C holds each callee once
+    # instead of four inlined copies, which keeps the code small and quick to compile.
+    mq, mqd, mtau, mdt = (ca.MX.sym(nm, size) for nm, size in (("q", n), ("qd", n), ("tau", n),
+                                                                 ("dt", 1)))
     outputs = {
-        "inverse_dynamics_derivatives": did(q, qd, qdd),
-        "forward_dynamics_derivatives": fdd(q, qd, tau),
-        **_steps(fd, fdd, q, qd, tau, dt),
+        "inverse_dynamics_derivatives": tuple(did(q, qd, qdd)),
+        "forward_dynamics_derivatives": tuple(fdd(q, qd, tau)),
+        **_steps(fd, fdd, mq, mqd, mtau, mdt),
     }
-    symbols = {"q": q, "qd": qd, "qdd": qdd, "tau": tau, "dt": dt}
-    return {d.name: make_spec(prefix, dimensions(n), d, [symbols[a.name] for a in d.inputs],
-                              tuple(ca.cse(ca.densify(y)) for y in outputs[d.name]))
-            for d in group("derivatives")}
+    sx = {"q": q, "qd": qd, "qdd": qdd, "tau": tau}
+    mx = {"q": mq, "qd": mqd, "tau": mtau, "dt": mdt}
+    specs = {}
+    for d in group("derivatives"):
+        symbols = mx if d.name.startswith("step_") else sx
+        specs[d.name] = make_spec(prefix, dimensions(n), d, [symbols[a.name] for a in d.inputs],
+                                  outputs[d.name])
+    return specs
 
 
-def _steps(fd: ca.Function, fdd: ca.Function, q: ca.SX, qd: ca.SX, tau: ca.SX,
-           dt: ca.SX) -> dict[str, tuple[ca.SX, ...]]:
+def _steps(fd: ca.Function, fdd: ca.Function, q: ca.MX, qd: ca.MX, tau: ca.MX,
+           dt: ca.MX) -> dict[str, tuple[ca.MX, ...]]:
     """step_<method> and step_<method>_jacobians for RK4 and semi-implicit Euler."""
     n = q.shape[0]
-    eye, zero = ca.SX.eye(n), ca.SX(n, n)
+    eye, zero = ca.MX.eye(n), ca.MX(n, n)
     h = dt[0]
 
-    def f(x: ca.SX) -> tuple[ca.SX, ca.SX, ca.SX]:
+    def f(x: ca.MX) -> tuple[ca.MX, ca.MX, ca.MX]:
         """x' = (qd, qdd) and its Jacobians d x'/d x (2n x 2n), d x'/d tau (2n x n)."""
         xq, xqd = x[:n], x[n:]
         Dq, Dqd, Dtau = fdd(xq, xqd, tau)
-        return (ca.vertcat(xqd, fd(xq, xqd, tau)), ca.vertcat(ca.horzcat(zero, eye), ca.horzcat(Dq, Dqd)),
-                ca.vertcat(zero, Dtau))
+        return (ca.vertcat(xqd, fd(xq, xqd, tau)),
+                ca.vertcat(ca.horzcat(zero, eye), ca.horzcat(Dq, Dqd)), ca.vertcat(zero, Dtau))
 
     x = ca.vertcat(q, qd)
     # RK4: stage i at x + c_i dt k_{i-1}; its Jacobians by the chain rule.
@@ -112,15 +122,13 @@ def _steps(fd: ca.Function, fdd: ca.Function, q: ca.SX, qd: ca.SX, tau: ca.SX,
             dk_dx, dk_du = Fx, Fu
         else:
             value, Fx, Fu = f(x + c * h * k[-1])
-            dk_dx = ca.mtimes(Fx, ca.SX.eye(2 * n) + c * h * A[-1])
+            dk_dx = ca.mtimes(Fx, ca.MX.eye(2 * n) + c * h * A[-1])
             dk_du = ca.mtimes(Fx, c * h * B[-1]) + Fu
         k.append(value)
         A.append(dk_dx)
         B.append(dk_du)
-    weights = (1.0, 2.0, 2.0, 1.0)
-    x_rk4 = x + h / 6 * sum((w * ki for w, ki in zip(weights, k)), ca.SX(2 * n, 1))
-    A_rk4 = ca.SX.eye(2 * n) + h / 6 * sum((w * a for w, a in zip(weights, A)), ca.SX(2 * n, 2 * n))
-    B_rk4 = h / 6 * sum((w * b for w, b in zip(weights, B)), ca.SX(2 * n, n))
+    A_rk4 = ca.MX.eye(2 * n) + h / 6 * (A[0] + 2 * A[1] + 2 * A[2] + A[3])
+    B_rk4 = h / 6 * (B[0] + 2 * B[1] + 2 * B[2] + B[3])
     # Semi-implicit (symplectic) Euler: velocity first, then position with the new velocity.
     Dq, Dqd, Dtau = fdd(q, qd, tau)
     qd_next = qd + h * fd(q, qd, tau)
@@ -129,9 +137,22 @@ def _steps(fd: ca.Function, fdd: ca.Function, q: ca.SX, qd: ca.SX, tau: ca.SX,
     dq_dx = ca.horzcat(eye, zero) + h * dv_dx
     A_sie = ca.vertcat(dq_dx, dv_dx)
     B_sie = ca.vertcat(h * h * Dtau, h * Dtau)
-    return {"step_rk4": (x_rk4[:n], x_rk4[n:]), "step_rk4_jacobians": (A_rk4, B_rk4),
+    # a step only needs fd: the Jacobian calls drop out of the graph of step_rk4
+    x_only = x + h / 6 * sum_stages(fd, q, qd, tau, h)
+    return {"step_rk4": (x_only[:n], x_only[n:]), "step_rk4_jacobians": (A_rk4, B_rk4),
             "step_semi_implicit_euler": (q_next, qd_next),
             "step_semi_implicit_euler_jacobians": (A_sie, B_sie)}
+
+
+def sum_stages(fd: ca.Function, q: ca.MX, qd: ca.MX, tau: ca.MX, h: ca.MX) -> ca.MX:
+    """k1 + 2 k2 + 2 k3 + k4 of RK4 for x' = (qd, fd(q, qd, tau))."""
+    n = q.shape[0]
+    x = ca.vertcat(q, qd)
+    k = []
+    for c in (0.0, 0.5, 0.5, 1.0):
+        xi = x if not k else x + c * h * k[-1]
+        k.append(ca.vertcat(xi[n:], fd(xi[:n], xi[n:], tau)))
+    return k[0] + 2 * k[1] + 2 * k[2] + k[3]
 
 
 def tool_matrix(chain: Chain) -> list[list[float]]:

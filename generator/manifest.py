@@ -64,12 +64,14 @@ class Manifest:
     timings_s: dict[str, float] = field(default_factory=dict)
     info: dict[str, str] = field(default_factory=dict)
     toolchain: dict[str, str] = field(default_factory=dict)   # compiler version, flags used
+    group: str = "core"              # the function group (functions.GROUPS) of this folder
+    data: dict[str, Any] = field(default_factory=dict)       # numbers of the group (parameters...)
     format_version: int = FORMAT_VERSION
 
     def key(self) -> dict[str, Any]:
         """The part that decides whether the build is up to date."""
         return {"format_version": self.format_version, "description_hash": self.description_hash,
-                "generator_hash": self.generator_hash, "tools": self.tools}
+                "generator_hash": self.generator_hash, "tools": self.tools, "group": self.group}
 
     def to_json(self) -> str:
         return json.dumps(asdict(self), indent=2, sort_keys=True)

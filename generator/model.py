@@ -25,6 +25,8 @@ import ctypes
 import importlib.machinery
 import importlib.util
 from collections import namedtuple
+from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -176,24 +178,130 @@ def load_extension(folder: Path, info: dict[str, str]) -> ModuleType:
     return module
 
 
+class FunctionSet:
+    """The compiled functions of one build folder (the core build, or an on-demand group)."""
+
+    def __init__(self, folder: Path, call_path: str = "auto") -> None:
+        if call_path not in CALL_PATHS:
+            raise ValueError(f"call_path must be one of {CALL_PATHS}, got {call_path!r}")
+        self.folder = Path(folder)
+        self.manifest: Manifest = manifest_mod.load(self.folder)
+        self.call_path, self.functions, self.extension = self._load_functions(call_path)
+
+    def _load_functions(self, call_path: str) -> tuple[str, dict[str, Any], ModuleType | None]:
+        """(the call path used, {name: callable}, the extension module or None) for this build."""
+        m = self.manifest
+        used_flags = m.toolchain.get("cflags", "")
+        if is_native_build(used_flags) and m.tools.get("cpu") != cpu_fingerprint():
+            raise BuildError(f"the build in {self.folder} was compiled with {used_flags} on "
+                             f"another processor and may not run here; regenerate it with "
+                             f"{manifest_mod.regenerate_command(m)} (or generator.load)")
+        info = m.python_extension
+        if call_path != "ctypes":
+            if info is None:
+                if call_path == "extension":
+                    raise BuildError(f"the build in {self.folder} has no Python extension "
+                                     f"(built without the Python headers)")
+            else:
+                manifest_mod.verify_artifact(self.folder, m, info["file"])
+                try:
+                    module = load_extension(self.folder, info)
+                except ImportError as exc:
+                    raise BuildError(f"cannot import the extension of {m.robot}: {exc}; "
+                                     f"regenerate with {manifest_mod.regenerate_command(m)}") from None
+                return "extension", {name: getattr(module, name) for name in m.functions}, module
+        lib_name = f"lib{m.robot}.so"
+        manifest_mod.verify_artifact(self.folder, m, lib_name)
+        lib_path = self.folder / lib_name
+        try:
+            lib = ctypes.CDLL(str(lib_path))
+        except OSError as exc:
+            raise BuildError(f"cannot load {lib_path}: {exc}; regenerate with "
+                             f"{manifest_mod.regenerate_command(m)}") from None
+        return "ctypes", {name: CtypesFunction(lib, m.robot, name, entry, lib_path)
+                          for name, entry in m.functions.items()}, None
+
+    def numpy_module(self) -> ModuleType:
+        """The generated NumPy module of this folder (checked against its hash, then imported)."""
+        name = f"{self.manifest.robot}_numpy.py"
+        manifest_mod.verify_artifact(self.folder, self.manifest, name)
+        spec = importlib.util.spec_from_file_location(f"robotgen_{self.manifest.robot}_numpy",
+                                                      self.folder / name)
+        assert spec is not None and spec.loader is not None
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+
+    def casadi(self, name: str) -> Any:
+        """The serialized CasADi Function ``name`` of this folder; needs casadi."""
+        if name not in self.functions:
+            raise KeyError(f"no function {name!r}; available: {', '.join(self.functions)}")
+        file = f"casadi/{name}.casadi"
+        manifest_mod.verify_artifact(self.folder, self.manifest, file)
+        import casadi as ca
+        return ca.Function.load(str(self.folder / file))
+
+
+@dataclass(frozen=True)
+class BaseParameterTable:
+    """The base (identifiable) parameters of a robot, as its parameters group recorded them.
+
+    names (r,): the standard parameter each is kept as, ``R`` when others are regrouped into
+    it; values (r,) = K @ robot.parameters; K (r, 10 n): the linear map from the standard
+    parameters; expressions (r,): the regrouping, readable (e.g. "Izz_2 + 0.1225*m_3").
+    """
+
+    names: tuple[str, ...]
+    values: np.ndarray
+    K: np.ndarray
+    expressions: tuple[str, ...]
+
+    @property
+    def count(self) -> int:
+        return len(self.names)
+
+
+class ParametricModel:
+    """The dynamics of a robot with other inertial (and joint) parameters, compiled.
+
+    M(q), C(q, qd), G(q), inverse_dynamics(q, qd, qdd), forward_dynamics(q, qd, tau), as the
+    model's, evaluated with ``pi`` (13 n: the 10 n standard parameters, then armature,
+    viscous, Coulomb per joint). Each is the compiled <name>_pi(pi, q, ...) with pi bound by
+    functools.partial, so a call costs about what the fixed-parameter call costs.
+    """
+
+    def __init__(self, functions: dict[str, Any], pi: np.ndarray) -> None:
+        self.pi = np.ascontiguousarray(pi, dtype=float)
+        self.pi.setflags(write=False)
+        bind = lambda name: partial(functions[f"{name}_pi"], self.pi)  # noqa: E731
+        self.M, self.C, self.G = bind("M"), bind("C"), bind("G")
+        self.inverse_dynamics = bind("inverse_dynamics")
+        self.forward_dynamics = bind("forward_dynamics")
+
+
 class Model:
     """Compiled dynamics of one robot (conventions: docs/conventions.md).
 
     robot.M(q), C(q, qd), G(q), J(q), Jdot(q, qd), fk(q), bias(q, qd),
     inverse_dynamics(q, qd, qdd), forward_dynamics(q, qd, tau), all(q, qd) (a named tuple
     M, C, G, J, Jdot, T): numpy in and out. robot.numpy: the generated pure-NumPy module.
+
+    On first use, two more groups of compiled functions are generated (then kept with the build):
+    parameters (robot.regressor, regressor_friction, regressor_slotine_li, base_regressor,
+    base_parameters, with_parameters, with_payload) and derivatives
+    (robot.inverse_dynamics_derivatives, forward_dynamics_derivatives, step, step_jacobians).
     """
 
-    def __init__(self, folder: Path, call_path: str = "auto") -> None:
+    def __init__(self, folder: Path, call_path: str = "auto", verbose: bool = False) -> None:
         """Load the build in ``folder``.
 
         call_path: "auto" (the extension when the build has one, else ctypes), "extension" or
-        "ctypes" (mainly for tests that compare the two).
+        "ctypes" (mainly for tests that compare the two). verbose: show the progress of a group
+        built on first use.
         """
-        if call_path not in CALL_PATHS:
-            raise ValueError(f"call_path must be one of {CALL_PATHS}, got {call_path!r}")
-        self.folder = Path(folder)
-        self.manifest: Manifest = manifest_mod.load(self.folder)
+        core = FunctionSet(folder, call_path)
+        self._core, self._groups, self._verbose = core, {}, verbose
+        self.folder, self.manifest = core.folder, core.manifest
         m = self.manifest
         self.name: str = m.robot
         self.n: int = m.n
@@ -209,7 +317,7 @@ class Model:
         self.viscous = np.array(m.viscous, dtype=float)
         self.coulomb = np.array(m.coulomb, dtype=float)
         # extension: the CPython extension module when it is used (its BATCH_THREADS, BUILD_TAG)
-        self.call_path, self.functions, self.extension = self._load_functions(call_path)
+        self.call_path, self.functions, self.extension = core.call_path, core.functions, core.extension
         f = self.functions
         self.fk, self.J, self.Jdot = f["fk"], f["J"], f["Jdot"]
         self.M, self.C, self.G = f["M"], f["C"], f["G"]
@@ -219,66 +327,142 @@ class Model:
         self.all = f["all"]
         self._numpy: ModuleType | None = None
 
-    def _load_functions(self, call_path: str) -> tuple[str, dict[str, Any], ModuleType | None]:
-        """(the call path used, {name: callable}, the extension module or None) for this build."""
-        tools = self.manifest.tools
-        used_flags = self.manifest.toolchain.get("cflags", "")
-        if is_native_build(used_flags) and tools.get("cpu") != cpu_fingerprint():
-            raise BuildError(f"the build in {self.folder} was compiled with {used_flags} on "
-                             f"another processor and may not run here; regenerate it with "
-                             f"{manifest_mod.regenerate_command(self.manifest)} (or generator.load)")
-        info = self.manifest.python_extension
-        if call_path != "ctypes":
-            if info is None:
-                if call_path == "extension":
-                    raise BuildError(f"the build in {self.folder} has no Python extension "
-                                     f"(built without the Python headers)")
-            else:
-                manifest_mod.verify_artifact(self.folder, self.manifest, info["file"])
-                try:
-                    module = load_extension(self.folder, info)
-                except ImportError as exc:
-                    raise BuildError(f"cannot import the extension of {self.name}: {exc}; "
-                                     f"regenerate with "
-                                     f"{manifest_mod.regenerate_command(self.manifest)}") from None
-                return "extension", {name: getattr(module, name)
-                                     for name in self.manifest.functions}, module
-        lib_name = f"lib{self.name}.so"
-        manifest_mod.verify_artifact(self.folder, self.manifest, lib_name)
-        lib_path = self.folder / lib_name
-        try:
-            lib = ctypes.CDLL(str(lib_path))
-        except OSError as exc:
-            raise BuildError(f"cannot load {lib_path}: {exc}; regenerate with "
-                             f"{manifest_mod.regenerate_command(self.manifest)}") from None
-        return "ctypes", {name: CtypesFunction(lib, self.name, name, entry, lib_path)
-                          for name, entry in self.manifest.functions.items()}, None
+    # -- the on-demand groups ------------------------------------------------------------------
+
+    def group(self, name: str) -> FunctionSet:
+        """The compiled functions of group ``name`` ("parameters", "derivatives"), generated on
+        first use into <build>/<name>/ (a few seconds to a minute, once)."""
+        if name not in self._groups:
+            from .manifest import read as read_manifest
+            folder = self.folder / name
+            existing = read_manifest(folder)
+            if existing is None or existing.key() != {**self.manifest.key(), "group": name}:
+                from .build import generate_group
+                generate_group(self.folder, name, self.manifest, verbose=self._verbose)
+            self._groups[name] = FunctionSet(folder, self._core.call_path)
+        return self._groups[name]
+
+    def _function(self, group: str, name: str) -> Any:
+        return self.group(group).functions[name]
+
+    @property
+    def regressor(self) -> Any:
+        """regressor(q, qd, qdd) -> Y (n, 10 n) with inverse_dynamics minus the joint law = Y @ parameters."""
+        return self._function("parameters", "regressor")
+
+    @property
+    def regressor_friction(self) -> Any:
+        """regressor_friction(q, qd, qdd) -> Y (n, 13 n): inverse_dynamics = Y @ [parameters, joint_parameters]."""
+        return self._function("parameters", "regressor_friction")
+
+    @property
+    def regressor_slotine_li(self) -> Any:
+        """regressor_slotine_li(q, qd, v, a) -> Y (n, 10 n): M(q) a + C(q, qd) v + G(q) = Y @ parameters."""
+        return self._function("parameters", "regressor_slotine_li")
+
+    @property
+    def base_regressor(self) -> Any:
+        """base_regressor(q, qd, qdd) -> Y_b (n, b): Y_b @ base_parameters.values = Y @ parameters."""
+        return self._function("parameters", "base_regressor")
+
+    @property
+    def parameters(self) -> np.ndarray:
+        """The 10 standard inertial parameters of each moving link, base to tip (10 n,)."""
+        return np.array(self.manifest.data["parameters"], dtype=float)
+
+    @property
+    def joint_parameters(self) -> np.ndarray:
+        """Armature, viscous, Coulomb friction of each joint (3 n,)."""
+        return np.array(self.manifest.data["joint_parameters"], dtype=float)
+
+    @property
+    def parameter_names(self) -> tuple[str, ...]:
+        """Names of [parameters, joint_parameters] (13 n): m_1, mx_1, ..., Izz_n, Ia_1, fv_1, fc_1, ..."""
+        return tuple(self.manifest.data["parameter_names"])
+
+    @property
+    def base_parameters(self) -> BaseParameterTable:
+        """The identifiable parameter combinations (generates the parameters group if needed)."""
+        data = self.group("parameters").manifest.data
+        return BaseParameterTable(tuple(data["base_names"]), np.array(data["base_values"]),
+                                  np.array(data["base_K"]), tuple(data["base_expressions"]))
+
+    def with_parameters(self, pi: Any) -> ParametricModel:
+        """The dynamics with parameters ``pi``: 10 n (the joint parameters stay the description's)
+        or 13 n values, in the order of ``parameter_names``."""
+        pi = real_input(pi, "with_parameters: pi").ravel()
+        if pi.shape == (10 * self.n,):
+            pi = np.concatenate([pi, self.joint_parameters])
+        if pi.shape != (13 * self.n,) or not np.all(np.isfinite(pi)):
+            raise ValueError(f"with_parameters: pi must have {10 * self.n} or {13 * self.n} finite "
+                             f"values, got shape {pi.shape}")
+        return ParametricModel(self.group("parameters").functions, pi)
+
+    def with_payload(self, mass: float, com: Any, inertia: Any = None) -> ParametricModel:
+        """The dynamics with a rigid payload fixed to the tip frame.
+
+        mass [kg]; com (3,): its centre of mass in the tip frame [m]; inertia: its 3x3 inertia
+        about its centre of mass in tip-frame axes [kg m^2] (None: a point mass).
+        """
+        com = real_input(com, "with_payload: com").reshape(-1)
+        I_c = np.zeros((3, 3)) if inertia is None else real_input(inertia, "with_payload: inertia")
+        if com.shape != (3,) or I_c.shape != (3, 3) or not float(mass) >= 0.0:
+            raise ValueError("with_payload: mass >= 0 [kg], com of shape (3,) [m] and inertia of "
+                             "shape (3, 3) [kg m^2] (or None)")
+        tool = np.array(self.manifest.data["tool"], dtype=float)
+        R, p = tool[:3, :3], tool[:3, 3]
+        c = p + R @ com                               # in the last link frame
+        I_o = R @ I_c @ R.T + float(mass) * (c @ c * np.eye(3) - np.outer(c, c))
+        extra = np.array([mass, *(float(mass) * c), I_o[0, 0], I_o[0, 1], I_o[1, 1], I_o[0, 2],
+                          I_o[1, 2], I_o[2, 2]])
+        pi = self.parameters.copy()
+        pi[-10:] += extra
+        return self.with_parameters(pi)
+
+    @property
+    def inverse_dynamics_derivatives(self) -> Any:
+        """(q, qd, qdd) -> (dtau/dq, dtau/dqd), each (n, n); dtau/dqdd = M + diag(armature)."""
+        return self._function("derivatives", "inverse_dynamics_derivatives")
+
+    @property
+    def forward_dynamics_derivatives(self) -> Any:
+        """(q, qd, tau) -> (dqdd/dq, dqdd/dqd, dqdd/dtau = (M + diag(armature))^-1), each (n, n)."""
+        return self._function("derivatives", "forward_dynamics_derivatives")
+
+    def step(self, q: Any, qd: Any, tau: Any, dt: float, method: str = "rk4") -> Any:
+        """The state (q_next, qd_next) after dt [s] with tau held constant; method "rk4" or
+        "semi_implicit_euler"."""
+        return self._step(method, "")(q, qd, tau, np.array([float(dt)]))
+
+    def step_jacobians(self, q: Any, qd: Any, tau: Any, dt: float, method: str = "rk4") -> Any:
+        """(A, B): A = d(q+, qd+)/d(q, qd) (2n, 2n), B = d(q+, qd+)/d tau (2n, n) of :meth:`step`."""
+        return self._step(method, "_jacobians")(q, qd, tau, np.array([float(dt)]))
+
+    def _step(self, method: str, suffix: str) -> Any:
+        if method not in ("rk4", "semi_implicit_euler"):
+            raise ValueError(f"method must be 'rk4' or 'semi_implicit_euler', got {method!r}")
+        return self._function("derivatives", f"step_{method}{suffix}")
+
+    # -- other forms -----------------------------------------------------------------------------
 
     @property
     def numpy(self) -> ModuleType:
         """The generated NumPy module (checked and imported from the build folder on first use)."""
         if self._numpy is None:
-            name = f"{self.name}_numpy.py"
-            manifest_mod.verify_artifact(self.folder, self.manifest, name)
-            spec = importlib.util.spec_from_file_location(f"robotgen_{self.name}_numpy",
-                                                          self.folder / name)
-            assert spec is not None and spec.loader is not None
-            module = importlib.util.module_from_spec(spec)
-            spec.loader.exec_module(module)
-            self._numpy = module
+            self._numpy = self._core.numpy_module()
         return self._numpy
 
     def casadi(self, name: str) -> Any:
-        """The serialized CasADi Function ``name`` (e.g. "M"), for optimal control; needs casadi."""
-        if name not in self.functions:
-            raise KeyError(f"no function {name!r}; available: {', '.join(self.functions)}")
-        file = f"casadi/{name}.casadi"
-        manifest_mod.verify_artifact(self.folder, self.manifest, file)
-        import casadi as ca
-        return ca.Function.load(str(self.folder / file))
+        """The serialized CasADi Function ``name`` (e.g. "M", or a group's, e.g.
+        "step_rk4_jacobians"), for optimal control; needs casadi."""
+        from .functions import BY_NAME
+        definition = BY_NAME.get(name)
+        if definition is not None and definition.group != "core":
+            return self.group(definition.group).casadi(name)
+        return self._core.casadi(name)
 
     def operations(self) -> dict[str, int]:
-        """Arithmetic operations of each emitted function."""
+        """Arithmetic operations of each emitted core function."""
         return {k: v.operations for k, v in self.manifest.functions.items()}
 
     def __repr__(self) -> str:

@@ -66,10 +66,11 @@ class RenderContext:
         return out
 
 
-def context(chain: Chain, specs: dict[str, FunctionSpec], command: str, description_hash: str,
-            module: str = "", tag: str = "") -> RenderContext:
-    if not _IDENTIFIER.match(chain.name):
-        raise BuildError(f"robot name {chain.name!r} is not a C identifier (the description stage "
+def context(chain: Chain, specs: dict[str, FunctionSpec], command: str, prefix: str,
+            description_hash: str, module: str = "", tag: str = "") -> RenderContext:
+    """prefix: the C symbol prefix of the build (the robot's name, or <robot>_<group>)."""
+    if not _IDENTIFIER.match(prefix):
+        raise BuildError(f"robot name {prefix!r} is not a C identifier (the description stage "
                          "should have refused it)")
     funcs = []
     for spec in specs.values():
@@ -97,7 +98,7 @@ def context(chain: Chain, specs: dict[str, FunctionSpec], command: str, descript
              "max_res": max(max(f.sz_res(), 1) for f in fs),
              "max_iw": max(f.sz_iw() for f in fs) + 1, "max_w": max(f.sz_w() for f in fs) + 1,
              "max_scratch": max(scratch, 1)}
-    return RenderContext(banner(chain, command), chain.name, chain.n, list(chain.joint_names),
+    return RenderContext(banner(chain, command), prefix, chain.n, list(chain.joint_names),
                          description_hash, funcs, module, tag, sizes)
 
 
@@ -129,7 +130,7 @@ _UNARY = {ca.OP_ASSIGN: "{0}", ca.OP_NEG: "-{0}", ca.OP_SQ: "{0} * {0}", ca.OP_T
 
 
 def numpy_body(spec: FunctionSpec) -> list[str]:
-    f = spec.function
+    f = spec.scalar_function
     lines: list[str] = []
     in_names = [nm for nm, _ in spec.inputs]
     outs = spec.outputs
