@@ -4,19 +4,23 @@ A controller is configured once (model, gains) and then called every control tic
 measured state and the current reference; it keeps no state between ticks.
 
 Error convention used throughout the package: e = q_d - q (or x_d - x) and
-edot = qd_d - qd, with feedback +Kv edot + Kp e. Murray, Li & Sastry (and seeds 001, 002)
-write -Kv edot - Kp e with e = q - q_d: the same law with the sign folded into e.
+edot = qd_d - qd, with feedback +Kv edot + Kp e. Murray, Li & Sastry ("A Mathematical
+Introduction to Robotic Manipulation", 1994, section 4.5) write -Kv edot - Kp e with
+e = q - q_d: the same law with the sign folded into e. (A text that defines e = q_d - q and
+then feeds back -Kv edot - Kp e has positive feedback: :class:`ComputedTorque` offers that
+literal form as ``sign="as_printed"`` to show how it diverges.)
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from operator import itemgetter
-from typing import Any, ClassVar, Protocol
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
+from generator import joint_law
 from generator.errors import GeneratorError
 
 from .trajectories.base import JointSample, TaskSample
@@ -26,6 +30,8 @@ __all__ = [
     "GainError",
     "MissingReferenceError",
     "RobotModel",
+    "MODEL_MEMBERS",
+    "require_model",
     "Reference",
     "Controller",
     "gain_matrix",
@@ -50,11 +56,25 @@ class MissingReferenceError(ControllerError, ValueError):
     """A controller was given a reference without the part (joint or task) it needs."""
 
 
+@runtime_checkable
 class RobotModel(Protocol):
-    """The part of a generated model (``generator.load``) that controllers use."""
+    """Everything of a generated model (``generator.load``) that this package uses.
+
+    Shapes for n joints: vectors (n,), M and C (n, n), J and Jdot (6, n), fk (4, 4).
+    ``isinstance(robot, RobotModel)`` checks that every member is present;
+    :func:`require_model` turns a missing one into a ControllerError naming it.
+    """
 
     name: str
     n: int
+    gravity: np.ndarray          # (3,) gravity in the base frame [m/s^2]
+    lower: np.ndarray            # (n,) joint lower limits [rad or m], -inf when none
+    upper: np.ndarray            # (n,) joint upper limits [rad or m], +inf when none
+    velocity_limit: np.ndarray   # (n,) [rad/s or m/s], +inf when none
+    effort_limit: np.ndarray     # (n,) [N m or N], +inf when none
+    armature: np.ndarray         # (n,) reflected motor inertia [kg m^2 or kg]
+    viscous: np.ndarray          # (n,) viscous friction [N m s/rad or N s/m]
+    coulomb: np.ndarray          # (n,) Coulomb friction [N m or N]
 
     def M(self, q: np.ndarray) -> np.ndarray: ...
     def C(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray: ...
@@ -62,6 +82,28 @@ class RobotModel(Protocol):
     def J(self, q: np.ndarray) -> np.ndarray: ...
     def Jdot(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray: ...
     def fk(self, q: np.ndarray) -> np.ndarray: ...
+    def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray: ...
+    def all(self, q: np.ndarray, qd: np.ndarray) -> tuple[Any, ...]: ...
+
+
+MODEL_MEMBERS: tuple[str, ...] = ("name", "n", "gravity", "lower", "upper", "velocity_limit", "effort_limit",
+                                  "armature", "viscous", "coulomb", "M", "C", "G", "J", "Jdot", "fk",
+                                  "forward_dynamics", "all")
+
+
+_METHODS = frozenset(("M", "C", "G", "J", "Jdot", "fk", "forward_dynamics", "all"))
+
+
+def require_model(robot: object) -> RobotModel:
+    """``robot`` itself if it has every member of :class:`RobotModel`, else a ControllerError
+    naming the missing members (no member is ever replaced by a default)."""
+    if isinstance(robot, RobotModel):
+        return robot
+    missing = [m for m in MODEL_MEMBERS if getattr(robot, m, None) is None
+               or (m in _METHODS and not callable(getattr(robot, m)))]
+    raise ControllerError(f"{type(robot).__name__} is not a robot model for the controllers: it lacks "
+                          f"{', '.join(missing)} (a model from generator.load has all of "
+                          f"{', '.join(MODEL_MEMBERS)})")
 
 
 @dataclass(frozen=True, slots=True)
@@ -84,7 +126,7 @@ class Controller(ABC):
     space: ClassVar[str]
 
     def __init__(self, robot: RobotModel):
-        self.robot = robot
+        self.robot = require_model(robot)
         self.n = int(robot.n)
 
     @abstractmethod
@@ -106,7 +148,7 @@ class Controller(ABC):
         return ref.task
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}(robot={getattr(self.robot, 'name', '?')!r})"
+        return f"{type(self).__name__}(robot={self.robot.name!r})"
 
 
 def gain_matrix(value: float | Sequence[float] | np.ndarray, size: int, name: str, *,
@@ -158,38 +200,40 @@ def gain_times(K: np.ndarray, e: np.ndarray) -> np.ndarray:
 
 
 _TERM_ORDER = ("M", "C", "G", "J", "Jdot", "fk")
+_FIELD_NAMES = {"fk": "T"}  # the name of the tip pose in the named tuple ``robot.all`` returns
 
 
 def model_evaluator(robot: RobotModel, names: Sequence[str]) -> Callable[[np.ndarray, np.ndarray], tuple[Any, ...]]:
     """A function (q, qd) -> the model terms ``names`` (from M, C, G, J, Jdot, fk), in that order.
 
-    Uses the fused ``robot.all(q, qd)`` when the model has one (a mapping with those keys,
-    or a tuple in the order M, C, G, J, Jdot, fk; which one is found by one call at q = 0
-    here, not per tick), otherwise calls only the terms needed.
+    Picks them from one fused ``robot.all(q, qd)`` call, which returns M, C, G, J, Jdot and
+    the tip pose in that order: a plain tuple (indexed by position) or a named tuple (indexed
+    by its field names, the tip pose being field ``T``). Which of the two is found by one call
+    at construction, not per tick.
     """
     unknown = [n for n in names if n not in _TERM_ORDER]
     if unknown:
         raise ControllerError(f"unknown model terms {unknown}; known: {', '.join(_TERM_ORDER)}")
-    fused = getattr(robot, "all", None)
-    if callable(fused):
-        zero = np.zeros(int(robot.n))
-        keys = tuple(names) if isinstance(fused(zero, zero), Mapping) else tuple(_TERM_ORDER.index(n) for n in names)
-        if keys == tuple(range(len(_TERM_ORDER))):
-            return lambda q, qd: tuple(fused(q, qd))
-        pick = itemgetter(*keys)
-        if len(keys) == 1:
-            return lambda q, qd: (pick(fused(q, qd)),)
-        return lambda q, qd: pick(fused(q, qd))
-
-    calls = []
-    for n in names:
-        f = getattr(robot, n)
-        calls.append((f, n in ("C", "Jdot")))
-
-    def evaluate(q: np.ndarray, qd: np.ndarray) -> tuple[Any, ...]:
-        return tuple(f(q, qd) if with_qd else f(q) for f, with_qd in calls)
-
-    return evaluate
+    require_model(robot)
+    fused = robot.all
+    n = int(robot.n)
+    probe = fused(np.zeros(n), np.zeros(n))
+    fields = getattr(probe, "_fields", None)
+    if fields is None:
+        if len(probe) != len(_TERM_ORDER):
+            raise ControllerError(f"{robot.name}: robot.all returned {len(probe)} terms, expected "
+                                  f"{len(_TERM_ORDER)} ({', '.join(_TERM_ORDER)})")
+        keys = tuple(_TERM_ORDER.index(name) for name in names)
+    else:
+        wanted = [name if name in fields else _FIELD_NAMES.get(name, name) for name in names]
+        absent = [w for w in wanted if w not in fields]
+        if absent:
+            raise ControllerError(f"{robot.name}: robot.all has fields {', '.join(fields)}, not {', '.join(absent)}")
+        keys = tuple(fields.index(w) for w in wanted)
+    pick = itemgetter(*keys)
+    if len(keys) == 1:
+        return lambda q, qd: (pick(fused(q, qd)),)
+    return lambda q, qd: pick(fused(q, qd))
 
 
 def default_task_rows(robot: RobotModel) -> tuple[int, ...]:
@@ -209,37 +253,36 @@ def default_task_rows(robot: RobotModel) -> tuple[int, ...]:
 
 
 class JointTerms:
-    """The joint-level terms a model may declare besides M, C, G: motor armature [kg m^2]
-    (adds diag(armature) to M) and friction viscous * qd + coulomb * sign(qd) [N m].
+    """The joint-level terms a model declares besides M, C, G: motor armature [kg m^2]
+    (adds diag(armature) to M) and viscous and Coulomb friction [N m].
 
-    The generated inverse and forward dynamics include them (DESIGN.md: tau = M qdd + C qd
-    + G + friction and armature), so model-based torque controllers add them too.
-    ``active`` is False when the model declares none, and then :meth:`torque` is not needed.
+    The law is :func:`generator.joint_law.joint_torque`, the one definition the emitted
+    inverse and forward dynamics use too, so model-based torque controllers add exactly
+    what the model's equation of motion contains. ``active`` is False when the model
+    declares none (all zero), and then :meth:`torque` is not needed.
     """
 
     def __init__(self, robot: RobotModel):
+        require_model(robot)
         n = int(robot.n)
 
-        def vector(name: str) -> np.ndarray | None:
-            v = np.asarray(getattr(robot, name, np.zeros(n)), dtype=float)
-            return v.copy() if v.shape == (n,) and np.any(v != 0.0) else None
+        def vector(name: str) -> np.ndarray:
+            v = np.asarray(getattr(robot, name), dtype=float)
+            if v.shape != (n,):
+                raise ControllerError(f"{robot.name}: robot.{name} has shape {v.shape}, expected ({n},)")
+            return v.copy()
 
         self.armature, self.viscous, self.coulomb = vector("armature"), vector("viscous"), vector("coulomb")
-        self.active = any(v is not None for v in (self.armature, self.viscous, self.coulomb))
+        self.active = bool(np.any(self.armature) or np.any(self.viscous) or np.any(self.coulomb))
+        self.friction_active = bool(np.any(self.viscous) or np.any(self.coulomb))
 
     def torque(self, qdd: np.ndarray, qd: np.ndarray, direction: np.ndarray | None = None) -> np.ndarray:
-        """armature * qdd + viscous * qd + coulomb * sign(direction) [N m].
+        """armature * qdd + viscous * qd + coulomb * sign(direction) [N m], each (n,).
 
         direction: the joint velocity whose sign the Coulomb term follows, by default the
         measured qd. Controllers pass the desired joint velocity: the measured one flips sign
         inside a control period near rest, and a compensation held for the whole period then
         leaves up to twice the Coulomb torque uncancelled (the arm never settles).
         """
-        out = np.zeros_like(qd, dtype=float)
-        if self.armature is not None:
-            out += self.armature * qdd
-        if self.viscous is not None:
-            out += self.viscous * qd
-        if self.coulomb is not None:
-            out += self.coulomb * np.sign(qd if direction is None else direction)
-        return out
+        return np.asarray(joint_law.joint_torque(qdd, qd, self.armature, self.viscous, self.coulomb, np.sign,
+                                                 direction), dtype=float)

@@ -41,7 +41,7 @@ class PDGravity(Controller):
         self._kp, self._kv = compact_gain(self.Kp), compact_gain(self.Kv)
         self._gravity = robot.G
         terms = JointTerms(robot)
-        self._friction = terms if friction and (terms.viscous is not None or terms.coulomb is not None) else None
+        self._friction = terms if friction and terms.friction_active else None
         self._zero = np.zeros(self.n)
 
     def command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:

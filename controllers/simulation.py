@@ -1,24 +1,35 @@
-"""A simulated arm: the generated forward dynamics integrated in closed loop with a controller.
+"""A simulated arm: the generated dynamics integrated in closed loop with a controller.
 
 Torque controllers drive the rigid-body plant qdd = FD(q, qd, tau) (RK4 with sub-steps,
-torque held constant over each control period). Velocity controllers drive a
-velocity-controlled arm whose joint velocities follow the command, ideally or through a
-first-order lag. Options add what makes a comparison realistic: torque and velocity
-limits, seeded sensor noise, and an unmodelled payload the controller does not know about.
+torque held constant over each sub-step). Velocity controllers drive a velocity-controlled
+arm: by default the same rigid-body plant behind an inner joint-velocity loop (a PI torque
+loop with gravity compensation from the controller's model, see :class:`VelocityLoop`), so
+payload, friction, model errors and torque limits act on them as on a real arm in velocity
+mode; the kinematic loop (``velocity_loop="ideal"``, the joint velocity follows the command at
+once or through a first-order lag) remains for studying the controllers' kinematics alone.
+
+What the plant does and the controller's model does not know (every one off by default):
+a tip payload, a scaling of the rigid-body dynamics (``model_error``), extra joint friction,
+a torque-command delay and a measurement delay in ticks, sensor noise, and limits.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from collections import deque
+from dataclasses import asdict, dataclass, field
 from typing import TextIO
 
 import numpy as np
+from generator import joint_law
 
-from .base import Controller, ControllerError, RobotModel
+from .base import Controller, ControllerError, RobotModel, require_model
 from .references import ReferenceSource
 
-__all__ = ["SimulationError", "PlantOptions", "SimulationResult", "simulate", "TorquePlant"]
+__all__ = ["SimulationError", "PlantOptions", "SimulationResult", "simulate", "TorquePlant", "VelocityLoop",
+           "VELOCITY_LOOPS"]
+
+VELOCITY_LOOPS = ("arm", "ideal")
 
 
 class SimulationError(ControllerError, RuntimeError):
@@ -27,17 +38,24 @@ class SimulationError(ControllerError, RuntimeError):
 
 @dataclass(frozen=True)
 class PlantOptions:
-    """How the simulated arm behaves.
+    """How the simulated arm behaves (all of it goes to metrics.json, see :meth:`as_dict`).
 
-    rate: control rate [Hz]; substeps: RK4 steps per control period (torque plant).
-    torque_limits / velocity_limits: clip commands to ``robot.effort_limit`` [N m] /
-    ``robot.velocity_limit`` [rad/s] (infinite entries are no limit).
-    payload: a point mass [kg] rigidly held at the tip frame's origin; the torque plant
-    includes it, the controller's model does not (a velocity-controlled arm has an ideal
-    inner loop, so there it has no effect; metrics.json says so in payload_applied). q_noise [rad], qd_noise [rad/s]: standard
-    deviations of Gaussian noise on the measured state, drawn from ``seed``.
-    velocity_lag: time constant [s] of the velocity loop of a velocity-controlled arm
-    (0: the joint velocity equals the command at once).
+    rate: control rate [Hz]; substeps: integration (and inner velocity loop) steps per
+    control period. torque_limits / velocity_limits: clip torques to ``robot.effort_limit``
+    [N m] / velocity commands to ``robot.velocity_limit`` [rad/s] (infinite entries: no limit).
+    payload: a point mass [kg] rigidly held at the tip frame's origin, unknown to the controller.
+    model_error: the plant's rigid-body dynamics are the model's times (1 + delta), delta drawn
+    uniformly in [-model_error, model_error] from ``seed`` (every link mass and inertia scaled
+    alike, centres of mass unchanged; the exact draw is in :meth:`model_scale`).
+    viscous_error [N m s/rad], coulomb_error [N m]: joint friction the plant has on every
+    joint in addition to the model's.
+    command_delay, measurement_delay: ticks by which the command reaches the arm late and by
+    which the controller sees an old state.
+    q_noise [rad], qd_noise [rad/s]: standard deviations of Gaussian noise on the measured
+    state, drawn from ``seed``.
+    velocity_loop: "arm" (an inner PI joint-velocity loop on the rigid-body plant, closed-loop
+    bandwidth ``velocity_bandwidth`` [Hz]) or "ideal" (joint velocity = command, or a first
+    order lag of time constant ``velocity_lag`` [s]); only velocity controllers use it.
     """
 
     rate: float = 1000.0
@@ -45,21 +63,71 @@ class PlantOptions:
     torque_limits: bool = True
     velocity_limits: bool = True
     payload: float = 0.0
+    model_error: float = 0.0
+    viscous_error: float = 0.0
+    coulomb_error: float = 0.0
+    command_delay: int = 0
+    measurement_delay: int = 0
     q_noise: float = 0.0
     qd_noise: float = 0.0
     seed: int = 0
+    velocity_loop: str = "arm"
+    velocity_bandwidth: float = 10.0
     velocity_lag: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("rate",):
-            if not (getattr(self, name) > 0 and math.isfinite(getattr(self, name))):
-                raise SimulationError(f"{name}: expected a positive finite number, got {getattr(self, name)}")
-        if int(self.substeps) != self.substeps or self.substeps < 1:
-            raise SimulationError(f"substeps: expected an integer >= 1, got {self.substeps}")
-        for name in ("payload", "q_noise", "qd_noise", "velocity_lag"):
+        for name in ("rate", "velocity_bandwidth"):
+            v = getattr(self, name)
+            if not (v > 0 and math.isfinite(v)):
+                raise SimulationError(f"{name}: expected a positive finite number, got {v}")
+        for name in ("substeps",):
+            v = getattr(self, name)
+            if int(v) != v or v < 1:
+                raise SimulationError(f"{name}: expected an integer >= 1, got {v}")
+        for name in ("command_delay", "measurement_delay"):
+            v = getattr(self, name)
+            if int(v) != v or v < 0:
+                raise SimulationError(f"{name}: expected an integer number of ticks >= 0, got {v}")
+        for name in ("payload", "model_error", "viscous_error", "coulomb_error", "q_noise", "qd_noise", "velocity_lag"):
             v = getattr(self, name)
             if not (v >= 0 and math.isfinite(v)):
                 raise SimulationError(f"{name}: expected a finite number >= 0, got {v}")
+        if self.model_error >= 1.0:
+            raise SimulationError(f"model_error: expected a fraction < 1, got {self.model_error}")
+        if self.velocity_loop not in VELOCITY_LOOPS:
+            raise SimulationError(f"velocity_loop: expected one of {', '.join(VELOCITY_LOOPS)}, got {self.velocity_loop!r}")
+        if self.velocity_lag > 0 and self.velocity_loop != "ideal":
+            raise SimulationError("velocity_lag: a first-order lag is the 'ideal' velocity loop's; "
+                                  "pass velocity_loop='ideal' with it (the 'arm' loop has velocity_bandwidth)")
+
+    def model_scale(self) -> float:
+        """1 + delta: the factor on the plant's rigid-body dynamics (1.0 without model_error)."""
+        if self.model_error == 0.0:
+            return 1.0
+        return 1.0 + float(np.random.default_rng([self.seed, 13]).uniform(-self.model_error, self.model_error))
+
+    def as_dict(self) -> dict[str, object]:
+        """Every option, plus the drawn model_scale, for metrics.json."""
+        return {**asdict(self), "model_scale": self.model_scale()}
+
+    def describe(self, output: str | None = None) -> str:
+        """A short line for figure and table titles: the options that differ from an exact,
+        ideal plant. ``output`` ("torque"/"velocity") adds the velocity loop when it applies."""
+        parts = [f"{self.rate:g} Hz"]
+        if output != "torque":
+            parts.append(f"velocity loop {self.velocity_bandwidth:g} Hz" if self.velocity_loop == "arm"
+                         else ("ideal velocity loop" + (f", lag {self.velocity_lag:g} s" if self.velocity_lag else "")))
+        parts.append(f"payload {self.payload:g} kg" if self.payload else "no payload")
+        parts.append(f"model error {self.model_error:g} (x{self.model_scale():.3f})" if self.model_error else "exact model")
+        if self.viscous_error or self.coulomb_error:
+            parts.append(f"extra friction {self.viscous_error:g} N m s/rad, {self.coulomb_error:g} N m")
+        if self.command_delay or self.measurement_delay:
+            parts.append(f"delays {self.command_delay}/{self.measurement_delay} ticks (command/measurement)")
+        if self.q_noise or self.qd_noise:
+            parts.append(f"noise {self.q_noise:g} rad, {self.qd_noise:g} rad/s")
+        if not self.torque_limits:
+            parts.append("no torque limits")
+        return ", ".join(parts)
 
 
 @dataclass(frozen=True)
@@ -67,10 +135,14 @@ class SimulationResult:
     """Everything logged at the control ticks (N of them, one per 1/rate).
 
     t (N,) [s]; q, qd (N, n): true joint state; command (N, n): what the controller sent
-    after limits ([N m] for output "torque", [rad/s] for "velocity"); pose (N, 4, 4) and
-    twist (N, 6): the true tip pose and [pdot; w]; pose_desired, twist_desired: the task
+    after limits ([N m] for output "torque", [rad/s] for "velocity"); torque (N, n): the joint
+    torque applied at the tick [N m] (the delayed command of a torque controller, the inner
+    loop's torque for a velocity controller; NaN for the ideal velocity loop); pose (N, 4, 4)
+    and twist (N, 6): the true tip pose and [pdot; w]; pose_desired, twist_desired: the task
     reference; q_desired, qd_desired: the joint reference (None if the reference had none);
-    saturated: ticks at which a limit clipped the command.
+    saturated: ticks at which a limit clipped the command or the inner loop's torque;
+    diverged_at: the time [s] the run was stopped because the joint error exceeded the
+    divergence limit (None if it was not).
     """
 
     controller: str
@@ -87,37 +159,59 @@ class SimulationResult:
     qd_desired: np.ndarray | None
     saturated: int
     options: PlantOptions = field(default_factory=PlantOptions)
+    torque: np.ndarray | None = None
+    diverged_at: float | None = None
+
+    def series(self) -> dict[str, np.ndarray]:
+        """The time series as named arrays (for an NPZ file): t, q, qd, command, torque,
+        pose, pose_desired, twist, twist_desired and, when present, q_desired, qd_desired."""
+        out = {"t": self.t, "q": self.q, "qd": self.qd, "command": self.command, "pose": self.pose,
+               "pose_desired": self.pose_desired, "twist": self.twist, "twist_desired": self.twist_desired}
+        if self.torque is not None:
+            out["torque"] = self.torque
+        if self.q_desired is not None and self.qd_desired is not None:
+            out["q_desired"], out["qd_desired"] = self.q_desired, self.qd_desired
+        return out
 
 
 class TorquePlant:
-    """The rigid-body arm: qdd from the generated forward dynamics, plus an optional payload.
+    """The rigid-body arm the controller drives: the model's dynamics plus what it does not know.
 
-    A payload of mass m at the tip origin adds, with Jv the position rows of J,
-    M_p = m Jv^T Jv, gravity -m Jv^T g and velocity terms m Jv^T Jdot_v qd. They are solved
-    together with the arm via the Woodbury identity on ``robot.forward_dynamics`` (so any
-    armature and friction the model declares stay in): with A = M^-1 Jv^T (from FD
-    differences, FD being affine in tau) and qdd0 = FD(q, qd, tau - m Jv^T (Jdot_v qd - g)),
-    qdd = qdd0 - A (I/m + Jv A)^-1 Jv qdd0.
+    Without payload, scale or extra friction, qdd = robot.forward_dynamics(q, qd, tau) (the
+    generated function). Otherwise the equation of motion is assembled from the generated
+    terms and the joint law (:mod:`generator.joint_law`):
+    (s M + diag(armature) + m Jv^T Jv) qdd = tau - s (C qd + G) - friction(qd) - m Jv^T (Jdot_v qd - g),
+    with s = ``scale`` (model error), a point payload of mass m at the tip origin (Jv the
+    position rows of J), and the model's viscous/Coulomb friction plus ``extra_viscous`` and
+    ``extra_coulomb`` on every joint.
     """
 
-    def __init__(self, robot: RobotModel, payload: float = 0.0):
-        self.robot = robot
-        self.payload = float(payload)
-        self._g = np.asarray(getattr(robot, "gravity", (0.0, 0.0, -9.81)), dtype=float)
+    def __init__(self, robot: RobotModel, payload: float = 0.0, scale: float = 1.0,
+                 extra_viscous: float = 0.0, extra_coulomb: float = 0.0):
+        self.robot = require_model(robot)
+        self.payload, self.scale = float(payload), float(scale)
+        n = int(robot.n)
+        self._g = np.asarray(robot.gravity, dtype=float)
+        self._armature = np.asarray(robot.armature, dtype=float)
+        self._viscous = np.asarray(robot.viscous, dtype=float) + extra_viscous * np.ones(n)
+        self._coulomb = np.asarray(robot.coulomb, dtype=float) + extra_coulomb * np.ones(n)
+        self.exact = self.payload == 0.0 and self.scale == 1.0 and extra_viscous == 0.0 and extra_coulomb == 0.0
         self._fd = robot.forward_dynamics
 
     def accel(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """Joint accelerations [rad/s^2] under torques tau [N m]."""
-        if self.payload == 0.0:
+        """Joint accelerations [rad/s^2] (n,) under torques tau [N m] (n,)."""
+        if self.exact:
             return self._fd(q, qd, tau)
-        m = self.payload
-        Jv = self.robot.J(q)[:3]
-        Jdv = self.robot.Jdot(q, qd)[:3]
-        qdd0 = self._fd(q, qd, tau - m * (Jv.T @ (Jdv @ qd - self._g)))
-        base = self._fd(q, qd, np.zeros_like(tau))
-        A = np.column_stack([self._fd(q, qd, Jv[k]) - base for k in range(3)])
-        S = np.eye(3) / m + Jv @ A
-        return qdd0 - A @ np.linalg.solve(S, Jv @ qdd0)
+        r = self.robot
+        A = self.scale * np.asarray(r.M(q)) + np.diag(self._armature)
+        rhs = joint_law.forward_dynamics_rhs(tau, self.scale * (r.C(q, qd) @ qd + r.G(q)), qd,
+                                             self._viscous, self._coulomb, np.sign)
+        if self.payload > 0.0:
+            m = self.payload
+            Jv = r.J(q)[:3]
+            A = A + m * (Jv.T @ Jv)
+            rhs = rhs - m * (Jv.T @ (r.Jdot(q, qd)[:3] @ qd - self._g))
+        return np.linalg.solve(A, rhs)
 
     def step(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
         """One classical RK4 step of length h [s] with tau held constant."""
@@ -133,93 +227,173 @@ class TorquePlant:
                 qd + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
 
 
-def _limit(robot: RobotModel, attr: str, n: int) -> np.ndarray:
-    v = getattr(robot, attr, None)
-    return np.full(n, np.inf) if v is None else np.asarray(v, dtype=float)
+class VelocityLoop:
+    """The inner joint-velocity loop of a velocity-controlled arm, a digital PI torque loop:
+
+        tau = G_model(q) + Kd (u - qd) + Ki z,   z = integral of (u - qd) dt,
+
+    updated at every integration sub-step and clipped to the effort limits when ``limit`` is
+    given. Per joint, Kd = 2 w m_i and Ki = w^2 m_i with m_i the diagonal of M(q0) +
+    diag(armature) of the controller's model and w = 2 pi ``bandwidth``: on a decoupled joint
+    of inertia m_i the velocity closed loop is (2 w s + w^2) / (s + w)^2, a critically damped
+    loop with bandwidth about w [rad/s]. What the loop does not compensate (payload, friction,
+    model error, coupling) it rejects through the integral term, after a transient whose
+    integrated velocity error an open-loop velocity controller never recovers.
+    """
+
+    def __init__(self, robot: RobotModel, q0: np.ndarray, bandwidth: float, limit: np.ndarray | None):
+        w = 2.0 * math.pi * float(bandwidth)
+        m = np.diag(np.asarray(robot.M(q0), dtype=float)) + np.asarray(robot.armature, dtype=float)
+        self.kd, self.ki = 2.0 * w * m, w * w * m
+        self._gravity = robot.G
+        self.limit = limit
+        self.z = np.zeros(int(robot.n))
+
+    def torque(self, q: np.ndarray, qd: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, bool]:
+        """The torque [N m] for velocity command u [rad/s] and whether the limit clipped it."""
+        tau = self._gravity(q) + self.kd * (u - qd) + self.ki * self.z
+        if self.limit is None:
+            return tau, False
+        clipped = np.clip(tau, -self.limit, self.limit)
+        return clipped, not np.array_equal(clipped, tau)
+
+    def integrate(self, qd: np.ndarray, u: np.ndarray, h: float) -> None:
+        """z += h (u - qd) [rad]; the caller skips it while the torque is clipped (anti-windup)."""
+        self.z += h * (u - qd)
+
+
+def _limit(values: np.ndarray, n: int) -> np.ndarray:
+    v = np.asarray(values, dtype=float)
+    if v.shape != (n,):
+        raise SimulationError(f"a joint limit vector has shape {v.shape}, expected ({n},)")
+    return v
+
+
+class _Log:
+    """The arrays simulate fills tick by tick."""
+
+    def __init__(self, N: int, n: int):
+        self.q, self.qd, self.u, self.tau = np.empty((N, n)), np.empty((N, n)), np.empty((N, n)), np.full((N, n), np.nan)
+        self.pose_d, self.twist_d = np.full((N, 4, 4), np.nan), np.full((N, 6), np.nan)
+        self.qdes, self.qddes = np.full((N, n), np.nan), np.full((N, n), np.nan)
+        self.has_joint = False
 
 
 def simulate(robot: RobotModel, controller: Controller, reference: ReferenceSource, q0: np.ndarray,
              duration: float | None = None, qd0: np.ndarray | None = None,
-             options: PlantOptions = PlantOptions(), progress: TextIO | None = None) -> SimulationResult:
+             options: PlantOptions = PlantOptions(), progress: TextIO | None = None,
+             divergence_limit: float | None = None) -> SimulationResult:
     """Run ``controller`` on the simulated ``robot`` from (q0, qd0) for ``duration`` [s].
 
-    duration defaults to the reference's. The plant is the rigid-body arm for torque
-    controllers and the velocity-controlled arm for velocity controllers. The reference is
-    read once per tick, in time order. ``progress`` (e.g. sys.stderr) receives a line
-    every 10 % of the run. Raises SimulationError if the state stops being finite.
+    duration defaults to the reference's. The plant is the rigid-body arm (:class:`TorquePlant`)
+    for torque controllers and, for velocity controllers, the velocity-controlled arm that
+    ``options.velocity_loop`` chooses. The reference is read once per tick, in time order.
+    ``progress`` (e.g. sys.stderr) receives a line every 10 % of the run. divergence_limit
+    [rad]: stop (and set ``diverged_at``) when a joint error |q_d - q| exceeds it. Raises
+    SimulationError if the state stops being finite.
     """
+    require_model(robot)
     n = int(robot.n)
     q = np.array(q0, dtype=float)
     qd = np.zeros(n) if qd0 is None else np.array(qd0, dtype=float)
     if q.shape != (n,) or qd.shape != (n,):
         raise SimulationError(f"q0 and qd0: expected shape ({n},), got {q.shape} and {qd.shape}")
+    if controller.output not in ("torque", "velocity"):
+        raise SimulationError(f"controller output must be 'torque' or 'velocity', got {controller.output!r}")
     T = reference.duration if duration is None else float(duration)
     dt = 1.0 / options.rate
     steps = int(round(T / dt))
     N = steps + 1
     torque = controller.output == "torque"
-    if controller.output not in ("torque", "velocity"):
-        raise SimulationError(f"controller output must be 'torque' or 'velocity', got {controller.output!r}")
-    limit = _limit(robot, "effort_limit" if torque else "velocity_limit", n)
+    effort = _limit(robot.effort_limit, n)
+    speed = _limit(robot.velocity_limit, n)
+    limit = effort if torque else speed
     use_limit = (options.torque_limits if torque else options.velocity_limits) and bool(np.any(np.isfinite(limit)))
-    plant = TorquePlant(robot, options.payload) if torque else None
+    plant = TorquePlant(robot, options.payload, options.model_scale(), options.viscous_error, options.coulomb_error)
+    kinematic = not torque and options.velocity_loop == "ideal"
+    loop = None if torque or kinematic else VelocityLoop(
+        robot, q, options.velocity_bandwidth,
+        effort if options.torque_limits and bool(np.any(np.isfinite(effort))) else None)
     h = dt / options.substeps
     lag = options.velocity_lag
     decay = math.exp(-dt / lag) if lag > 0 else 0.0
     rng = np.random.default_rng(options.seed)
     noisy = options.q_noise > 0 or options.qd_noise > 0
-
-    t_log = np.arange(N) * dt
-    q_log, qd_log, u_log = np.empty((N, n)), np.empty((N, n)), np.empty((N, n))
-    pose_d, twist_d = np.full((N, 4, 4), np.nan), np.full((N, 6), np.nan)
-    qdes, qddes = np.full((N, n), np.nan), np.full((N, n), np.nan)
-    has_joint = False
+    measured: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=options.measurement_delay + 1)
+    pending: deque[np.ndarray] = deque()
+    log = _Log(N, n)
     saturated = 0
+    diverged_at = None
     report_every = max(1, N // 10)
 
     for k in range(N):
         t = k * dt
         ref = reference.at(t)
+        measured.append((q, qd))
+        qm, qdm = measured[0]          # the state measurement_delay ticks ago (the oldest kept)
         if noisy:
-            qm = q + options.q_noise * rng.standard_normal(n)
-            qdm = qd + options.qd_noise * rng.standard_normal(n)
-        else:
-            qm, qdm = q, qd
+            qm = qm + options.q_noise * rng.standard_normal(n)
+            qdm = qdm + options.qd_noise * rng.standard_normal(n)
         u = np.asarray(controller.command(qm, qdm, ref), dtype=float)
+        clipped_now = False
         if use_limit:
             clipped = np.clip(u, -limit, limit)
-            if not np.array_equal(clipped, u):
-                saturated += 1
+            clipped_now = not np.array_equal(clipped, u)
             u = clipped
-        q_log[k], qd_log[k], u_log[k] = q, qd, u
+        pending.append(u)
+        # A command reaches the arm command_delay ticks late; until the first one arrives the
+        # arm receives the first command (a torque arm would otherwise fall).
+        applied = pending.popleft() if len(pending) > options.command_delay else pending[0]
+        log.q[k], log.qd[k], log.u[k] = q, qd, u
         if ref.task is not None:
-            pose_d[k], twist_d[k] = ref.task.pose, ref.task.twist
+            log.pose_d[k], log.twist_d[k] = ref.task.pose, ref.task.twist
         if ref.joint is not None:
-            has_joint = True
-            qdes[k], qddes[k] = ref.joint.q, ref.joint.qd
+            log.has_joint = True
+            log.qdes[k], log.qddes[k] = ref.joint.q, ref.joint.qd
+            if divergence_limit is not None and float(np.max(np.abs(ref.joint.q - q))) > divergence_limit:
+                diverged_at = t
+                saturated += clipped_now
+                break
         if progress is not None and k % report_every == 0:
             print(f"  {type(controller).__name__}: t = {t:6.2f} / {T:.2f} s", file=progress)
+        if torque:
+            log.tau[k] = applied
         if k == steps:
+            saturated += clipped_now
+            if loop is not None:
+                log.tau[k] = loop.torque(q, qd, applied)[0]
             break
         if torque:
             for _ in range(options.substeps):
-                q, qd = plant.step(q, qd, u, h)
-        elif lag > 0:
-            # Exact solution of qd' = (u - qd)/lag over dt, u held.
-            q = q + u * dt + (qd - u) * lag * (1.0 - decay)
-            qd = u + (qd - u) * decay
+                q, qd = plant.step(q, qd, applied, h)
+        elif kinematic:
+            if lag > 0:
+                # Exact solution of qd' = (u - qd)/lag over dt, u held.
+                q = q + applied * dt + (qd - applied) * lag * (1.0 - decay)
+                qd = applied + (qd - applied) * decay
+            else:
+                q = q + applied * dt
+                qd = applied.copy()
         else:
-            q = q + u * dt
-            qd = u.copy()
+            for s in range(options.substeps):
+                tau, clip = loop.torque(q, qd, applied)
+                clipped_now |= clip
+                if s == 0:
+                    log.tau[k] = tau
+                if not clip:
+                    loop.integrate(qd, applied, h)   # anti-windup: hold the integral while clipped
+                q, qd = plant.step(q, qd, tau, h)
+        saturated += clipped_now
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-            raise SimulationError(f"{type(controller).__name__} on {getattr(robot, 'name', 'robot')}: "
+            raise SimulationError(f"{type(controller).__name__} on {robot.name}: "
                                   f"the state became non-finite at t = {t + dt:.4f} s")
 
+    last = N if diverged_at is None else k + 1
+    q_log, qd_log = log.q[:last], log.qd[:last]
     pose = np.array([robot.fk(x) for x in q_log])
     twist = np.array([robot.J(x) @ v for x, v in zip(q_log, qd_log)])
     return SimulationResult(
-        controller=type(controller).__name__, output=controller.output, t=t_log, q=q_log, qd=qd_log,
-        command=u_log, pose=pose, twist=twist, pose_desired=pose_d, twist_desired=twist_d,
-        q_desired=qdes if has_joint else None, qd_desired=qddes if has_joint else None,
-        saturated=saturated, options=options)
-
+        controller=type(controller).__name__, output=controller.output, t=np.arange(last) * dt, q=q_log, qd=qd_log,
+        command=log.u[:last], pose=pose, twist=twist, pose_desired=log.pose_d[:last], twist_desired=log.twist_d[:last],
+        q_desired=log.qdes[:last] if log.has_joint else None, qd_desired=log.qddes[:last] if log.has_joint else None,
+        saturated=saturated, options=options, torque=log.tau[:last], diverged_at=diverged_at)

@@ -8,9 +8,11 @@ import numpy as np
 
 from .base import Controller, ControllerError, Reference, RobotModel, compact_gain, default_task_rows, gain_matrix, gain_times, model_evaluator
 from .linalg import damped_gram_inverse
-from .se3 import error_twist
+from .se3 import body_to_tip_world, error_twist, se3_inverse, se3_log, spatial_to_tip_world, adjoint
 
-__all__ = ["WorkspaceVelocity"]
+__all__ = ["WorkspaceVelocity", "FRAMES"]
+
+FRAMES = ("tip", "spatial", "body")
 
 
 class WorkspaceVelocity(Controller):
@@ -31,7 +33,12 @@ class WorkspaceVelocity(Controller):
     one, fed back with +Kp. ``rows`` as for ResolvedAcceleration; J^+ is the damped
     pseudo-inverse. Redundant arms may pull towards a posture q_rest in the null space
     with ``posture_gain`` [1/s] (default 0: the minimum-norm joint velocity).
-    Output: joint velocities [rad/s].
+
+    ``frame`` chooses the coordinates the gain multiplies (all three agree for a scalar Kp):
+    "tip" (default, above), "spatial" (MLS's U^s = V_d^s + Kp xi^s with xi^s = Ad_g xi^b,
+    whose linear part is the velocity of the body point at the base origin) or "body"
+    (Kp xi^b in tip axes). The feed-forward twist is the same rigid motion in every frame.
+    "spatial" and "body" need all six rows. Output: joint velocities [rad/s].
     """
 
     output = "velocity"
@@ -39,11 +46,18 @@ class WorkspaceVelocity(Controller):
 
     def __init__(self, robot: RobotModel, Kp: float | Sequence[float] | np.ndarray,
                  rows: Sequence[int] | None = None, posture_gain: float = 0.0,
-                 q_rest: Sequence[float] | None = None, epsilon: float = 0.05, max_damping: float = 0.05):
+                 q_rest: Sequence[float] | None = None, epsilon: float = 0.05, max_damping: float = 0.05,
+                 frame: str = "tip"):
         super().__init__(robot)
         self.rows = tuple(default_task_rows(robot) if rows is None else rows)
         if not self.rows or len(set(self.rows)) != len(self.rows) or any(r not in range(6) for r in self.rows):
             raise ControllerError(f"rows: expected distinct indices in 0..5, got {self.rows}")
+        if frame not in FRAMES:
+            raise ControllerError(f"frame: expected one of {', '.join(FRAMES)}, got {frame!r}")
+        if frame != "tip" and self.rows != (0, 1, 2, 3, 4, 5):
+            raise ControllerError(f"frame {frame!r} needs all six task rows (the arm controls rows {self.rows}); "
+                                  "use frame='tip'")
+        self.frame = frame
         self.Kp = gain_matrix(Kp, len(self.rows), "Kp")
         self._kp = compact_gain(self.Kp)
         if not posture_gain >= 0.0:
@@ -84,9 +98,16 @@ class WorkspaceVelocity(Controller):
         U[0] += w[1] * r[2] - w[2] * r[1]
         U[1] += w[2] * r[0] - w[0] * r[2]
         U[2] += w[0] * r[1] - w[1] * r[0]
-        if not self._all_rows:
-            J, U, xi = J[self._rows], U[self._rows], xi[self._rows]
-        U += gain_times(self._kp, xi)
+        if self.frame == "tip":
+            if not self._all_rows:
+                J, U, xi = J[self._rows], U[self._rows], xi[self._rows]
+            U += gain_times(self._kp, xi)
+        else:
+            xi_b = se3_log(se3_inverse(g) @ d.pose)
+            if self.frame == "body":
+                U += body_to_tip_world(g, gain_times(self._kp, xi_b))
+            else:
+                U += spatial_to_tip_world(g[:3, 3], gain_times(self._kp, adjoint(g) @ xi_b))
         W = damped_gram_inverse(J, self.epsilon, self.max_damping)
         if self.posture_gain > 0.0:
             z = self.posture_gain * (self.q_rest - q)

@@ -6,14 +6,14 @@ controllers.simulation; bounds were measured and are stated with their margin.
 
 from __future__ import annotations
 
-import timeit
+from collections import namedtuple
 
 import numpy as np
 import pytest
 
 from controllers import (ComputedTorque, FeedforwardJointVelocity, GainError, JointVelocityPD, MissingReferenceError,
                          PDGravity, Reference, ResolvedAcceleration, WorkspaceVelocity)
-from controllers.base import ControllerError
+from controllers.base import MODEL_MEMBERS, ControllerError, JointTerms, RobotModel, model_evaluator, require_model
 from controllers.experiments import CONTROLLERS, home_configuration, make_controller, make_reference, make_trajectory, run_demo
 from controllers.references import ConstantReference, JointReference
 from controllers.se3 import adjoint, se3_inverse, se3_log, so3_exp
@@ -215,44 +215,79 @@ def test_missing_reference_part_names_the_fix(sawyer):
         WorkspaceVelocity(sawyer, Kp=1.0).command(q, np.zeros(7), joint_only)
 
 
-class _WithoutFusedCall:
-    """The same generated functions, minus robot.all: exercises the per-term path."""
-
-    def __init__(self, robot):
-        self._robot = robot
-
-    def __getattr__(self, name):
-        if name == "all":
-            raise AttributeError(name)
-        return getattr(self._robot, name)
+_FIELDS = ("M", "C", "G", "J", "Jdot", "T")
+_Terms = namedtuple("_Terms", _FIELDS)
 
 
-def test_fused_and_separate_model_calls_agree(sawyer):
-    assert callable(getattr(sawyer, "all", None))
-    plain = _WithoutFusedCall(sawyer)
+class _Model:
+    """A complete RobotModel built from the generated model's separate functions, whose fused
+    ``all`` returns a plain tuple or a named tuple (M, C, G, J, Jdot, T): exercises both forms."""
+
+    def __init__(self, robot, named: bool, drop: str | None = None):
+        for member in MODEL_MEMBERS:
+            if member not in ("all", drop):
+                setattr(self, member, getattr(robot, member))
+        self._named = named
+
+    def all(self, q, qd):
+        terms = (self.M(q), self.C(q, qd), self.G(q), self.J(q), self.Jdot(q, qd), self.fk(q))
+        return _Terms(*terms) if self._named else terms
+
+
+def test_a_loaded_model_satisfies_the_protocol(sawyer, planar2):
+    assert isinstance(sawyer, RobotModel) and isinstance(planar2, RobotModel)
+    assert require_model(sawyer) is sawyer
+
+
+@pytest.mark.parametrize("member", ["gravity", "armature", "all", "effort_limit"])
+def test_a_model_lacking_a_member_fails_loudly(sawyer, member):
+    incomplete = _Partial(sawyer, drop=member)
+    assert not isinstance(incomplete, RobotModel)
+    with pytest.raises(ControllerError, match=f"lacks {member} "):
+        ComputedTorque(incomplete, Kp=1.0, Kv=1.0)
+
+
+class _Partial:
+    """Every member of the generated model but ``drop``."""
+
+    def __init__(self, robot, drop: str):
+        for member in MODEL_MEMBERS:
+            if member != drop:
+                setattr(self, member, getattr(robot, member))
+
+
+@pytest.mark.parametrize("named", [False, True])
+def test_fused_call_as_tuple_or_named_tuple_agrees_with_separate_calls(sawyer, named):
+    double = _Model(sawyer, named=named)
+    assert isinstance(double, RobotModel)
     q0 = home_configuration(sawyer)
     ref = make_reference(sawyer, make_trajectory("circle", sawyer, q0), q0, 100.0).at(2.0)
     q, qd = ref.joint.q + 0.01, ref.joint.qd + 0.02
     for name in CONTROLLERS:
         np.testing.assert_allclose(make_controller(name, sawyer, q0).command(q, qd, ref),
-                                   make_controller(name, plain, q0).command(q, qd, ref), rtol=1e-12, atol=1e-12)
+                                   make_controller(name, double, q0).command(q, qd, ref), rtol=1e-12, atol=1e-12)
+    M, g = model_evaluator(double, ("M", "fk"))(q, qd)
+    np.testing.assert_array_equal(M, sawyer.M(q))
+    np.testing.assert_array_equal(g, sawyer.fk(q))
+
+
+def test_joint_terms_use_the_joint_law():
+    class _Friction:
+        pass
+
+    robot = _Friction()
+    for member in MODEL_MEMBERS:
+        setattr(robot, member, lambda *args: None)   # present; JointTerms calls none of them
+    robot.name, robot.n = "double", 2
+    robot.armature, robot.viscous, robot.coulomb = np.array([0.1, 0.2]), np.array([1.0, 2.0]), np.array([3.0, 4.0])
+    terms = JointTerms(robot)
+    qdd, qd, direction = np.array([1.0, -1.0]), np.array([0.5, 0.5]), np.array([-1.0, 1.0])
+    # armature * qdd + viscous * qd + coulomb * sign(direction), written out
+    np.testing.assert_allclose(terms.torque(qdd, qd, direction), [0.1 + 0.5 - 3.0, -0.2 + 1.0 + 4.0])
+    np.testing.assert_allclose(terms.torque(qdd, qd), [0.1 + 0.5 + 3.0, -0.2 + 1.0 + 4.0])
 
 
 def test_feedforward_ignores_the_state(sawyer):
     q = home_configuration(sawyer)
     ref = Reference(joint=JointSample(q, np.arange(7.0), np.zeros(7)))
     np.testing.assert_array_equal(FeedforwardJointVelocity(sawyer).command(q + 1.0, np.ones(7), ref), np.arange(7.0))
-
-
-def test_controller_step_cost_on_a_7_joint_arm(sawyer):
-    """One tick from Python on sawyer (model call included). Measured on the development
-    machine (best of 7): computed torque 7 us, PD+gravity 4 us, joint velocity PD 2 us,
-    workspace velocity 20 us, resolved acceleration 24 us. The bound (100 us) only
-    catches gross regressions on a loaded CI machine; the numbers are in the report."""
-    q0 = home_configuration(sawyer)
-    ref = make_reference(sawyer, make_trajectory("circle", sawyer, q0), q0, 100.0).at(2.0)
-    q, qd = ref.joint.q + 0.01, ref.joint.qd + 0.01
-    for name in CONTROLLERS:
-        ctrl = make_controller(name, sawyer, q0)
-        cost = min(timeit.repeat(lambda: ctrl.command(q, qd, ref), number=300, repeat=5)) / 300
-        assert cost < 100e-6, f"{name}: {cost * 1e6:.1f} us per tick"

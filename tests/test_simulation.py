@@ -114,14 +114,16 @@ def test_velocity_controlled_arm_ideal_lagged_and_limited(sawyer):
     q0 = home_configuration(sawyer)
     v = np.linspace(-0.5, 0.5, 7)
     T, lag = 0.5, 0.05
-    ideal = simulate(sawyer, _Constant(sawyer, v, "velocity"), _hold(7, T), q0, options=PlantOptions(rate=200.0))
+    ideal = simulate(sawyer, _Constant(sawyer, v, "velocity"), _hold(7, T), q0,
+                     options=PlantOptions(rate=200.0, velocity_loop="ideal"))
     np.testing.assert_allclose(ideal.q, q0 + np.outer(ideal.t, v), atol=1e-12)
     lagged = simulate(sawyer, _Constant(sawyer, v, "velocity"), _hold(7, T), q0,
-                      options=PlantOptions(rate=200.0, velocity_lag=lag))
+                      options=PlantOptions(rate=200.0, velocity_loop="ideal", velocity_lag=lag))
     decay = np.exp(-lagged.t / lag)[:, None]
     np.testing.assert_allclose(lagged.qd, v * (1 - decay), atol=1e-12)
     np.testing.assert_allclose(lagged.q, q0 + v * (lagged.t[:, None] - lag * (1 - decay)), atol=1e-12)
-    fast = simulate(sawyer, _Constant(sawyer, np.full(7, 10.0), "velocity"), _hold(7, 0.1), q0, options=PlantOptions(rate=100.0))
+    fast = simulate(sawyer, _Constant(sawyer, np.full(7, 10.0), "velocity"), _hold(7, 0.1), q0,
+                    options=PlantOptions(rate=100.0, velocity_loop="ideal"))
     np.testing.assert_allclose(fast.command[0], sawyer.velocity_limit)
     assert fast.saturated == len(fast.t)
 
