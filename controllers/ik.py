@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -44,8 +45,8 @@ def solve_ik(robot: RobotModel, target: np.ndarray, q0: Sequence[float], rows: S
     """
     r = np.array(default_task_rows(robot) if rows is None else tuple(rows))
     q = np.array(q0, dtype=float)
-    lower = np.asarray(getattr(robot, "lower", np.full(q.shape, -np.inf)), dtype=float)
-    upper = np.asarray(getattr(robot, "upper", np.full(q.shape, np.inf)), dtype=float)
+    lower = np.asarray(robot.lower, dtype=float)
+    upper = np.asarray(robot.upper, dtype=float)
     err = np.inf
     for k in range(max_iterations + 1):
         e = pose_error(target, robot.fk(q))[r]
@@ -64,7 +65,7 @@ def solve_ik(robot: RobotModel, target: np.ndarray, q0: Sequence[float], rows: S
 
 def joint_trajectory_from_task(robot: RobotModel, trajectory: TaskTrajectory, q0: Sequence[float], dt: float,
                                rows: Sequence[int] | None = None, tol: float = 1e-10,
-                               posture_gain: float = 1.0, accept: float = 1e-7) -> SampledJointTrajectory:
+                               posture_gain: float = 1.0, accept: float = 1e-6) -> SampledJointTrajectory:
     """A joint trajectory whose tip follows ``trajectory``, sampled every ``dt`` [s].
 
     Each sample is solved by :func:`solve_ik` warm-started from the previous one (the first
@@ -73,8 +74,12 @@ def joint_trajectory_from_task(robot: RobotModel, trajectory: TaskTrajectory, q0
     per sample (so the path stays smooth): without it the minimum-norm solutions drift
     along the self-motion over a long path, into joint limits. qd and qdd are central differences of the
     samples and qdd their second differences (the trajectories rest at both ends). Sample at the control
-    period so the controller reads the samples exactly. Raises IKError, naming the time,
-    when a sample cannot be reached.
+    period so the controller reads the samples exactly.
+
+    A sample whose Newton iterations stop short of ``tol`` (slow, damped convergence near a
+    singularity or a joint limit) is kept when its pose error is below ``accept`` (default
+    1e-6: 1 um / 1 urad, far below any tracking error studied here), with one warning for the
+    trajectory. Raises IKError, naming the time, when a sample stays further than that.
     """
     if not dt > 0.0:
         raise ControllerError(f"dt: expected > 0, got {dt}")
@@ -85,6 +90,7 @@ def joint_trajectory_from_task(robot: RobotModel, trajectory: TaskTrajectory, q0
     guess = q_rest.copy()
     alpha = min(1.0, posture_gain * dt)
     redundant = len(r) < robot.n and alpha > 0.0
+    worst = 0.0
     for k in range(steps + 1):
         if redundant and k > 0:
             J = robot.J(guess)[r]
@@ -92,10 +98,14 @@ def joint_trajectory_from_task(robot: RobotModel, trajectory: TaskTrajectory, q0
             guess = guess + z - damped_solve(J, J @ z)
         res = solve_ik(robot, trajectory.sample(k * dt).pose, guess, rows=rows, tol=tol)
         if res.error > accept:
-            raise IKError(f"inverse kinematics failed at t = {k * dt:.4f} s on {getattr(robot, 'name', 'robot')}: "
-                          f"pose error {res.error:.3g} after {res.iterations} iterations (target out of reach "
-                          "or at a joint limit?)")
+            raise IKError(f"inverse kinematics failed at t = {k * dt:.4f} s on {robot.name}: "
+                          f"pose error {res.error:.3g} after {res.iterations} iterations, more than the accepted "
+                          f"{accept:g} (target out of reach or at a joint limit? try another start pose, --q0)")
+        worst = max(worst, res.error if not res.converged else 0.0)
         q[k] = guess = res.q
+    if worst > 0.0:
+        warnings.warn(f"inverse kinematics on {robot.name}: some samples stopped at a pose error up to {worst:.3g} "
+                      f"(tolerance {tol:g}, accepted up to {accept:g})", stacklevel=2)
     qd = np.zeros_like(q)
     qdd = np.zeros_like(q)
     if steps >= 2:

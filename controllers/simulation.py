@@ -30,6 +30,7 @@ __all__ = ["SimulationError", "PlantOptions", "SimulationResult", "simulate", "T
            "VELOCITY_LOOPS"]
 
 VELOCITY_LOOPS = ("arm", "ideal")
+INNER_RATE = 1000.0  # [Hz] the inner velocity loop runs at least this fast, whatever the control rate
 
 
 class SimulationError(ControllerError, RuntimeError):
@@ -232,8 +233,9 @@ class VelocityLoop:
 
         tau = G_model(q) + Kd (u - qd) + Ki z,   z = integral of (u - qd) dt,
 
-    updated at every integration sub-step and clipped to the effort limits when ``limit`` is
-    given. Per joint, Kd = 2 w m_i and Ki = w^2 m_i with m_i the diagonal of M(q0) +
+    updated at every integration step, at least :data:`INNER_RATE` (1 kHz) whatever the outer
+    control rate (a joint controller's loop is faster than the arm's command interface), and
+    clipped to the effort limits when ``limit`` is given. Per joint, Kd = 2 w m_i and Ki = w^2 m_i with m_i the diagonal of M(q0) +
     diag(armature) of the controller's model and w = 2 pi ``bandwidth``: on a decoupled joint
     of inertia m_i the velocity closed loop is (2 w s + w^2) / (s + w)^2, a critically damped
     loop with bandwidth about w [rad/s]. What the loop does not compensate (payload, friction,
@@ -315,6 +317,7 @@ def simulate(robot: RobotModel, controller: Controller, reference: ReferenceSour
         robot, q, options.velocity_bandwidth,
         effort if options.torque_limits and bool(np.any(np.isfinite(effort))) else None)
     h = dt / options.substeps
+    inner = max(options.substeps, math.ceil(INNER_RATE / options.rate - 1e-9))   # inner-loop steps per tick
     lag = options.velocity_lag
     decay = math.exp(-dt / lag) if lag > 0 else 0.0
     rng = np.random.default_rng(options.seed)
@@ -375,14 +378,14 @@ def simulate(robot: RobotModel, controller: Controller, reference: ReferenceSour
                 q = q + applied * dt
                 qd = applied.copy()
         else:
-            for s in range(options.substeps):
+            for s in range(inner):
                 tau, clip = loop.torque(q, qd, applied)
                 clipped_now |= clip
                 if s == 0:
                     log.tau[k] = tau
                 if not clip:
-                    loop.integrate(qd, applied, h)   # anti-windup: hold the integral while clipped
-                q, qd = plant.step(q, qd, tau, h)
+                    loop.integrate(qd, applied, dt / inner)   # anti-windup: hold the integral while clipped
+                q, qd = plant.step(q, qd, tau, dt / inner)
         saturated += clipped_now
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
             raise SimulationError(f"{type(controller).__name__} on {robot.name}: "
