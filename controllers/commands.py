@@ -89,7 +89,8 @@ def _run_arguments(p: argparse.ArgumentParser, trajectory: bool = True) -> None:
     if trajectory:
         g.add_argument("--time-scale", type=float, default=1.0,
                        help="multiply the trajectory's duration (below 1: faster; default 1)")
-        g.add_argument("--q0", help="start configuration [rad], comma-separated (default: the robot's home pose)")
+        g.add_argument("--q0", help="start configuration [rad], comma-separated, e.g. --q0=-0.4,1.6 "
+                                    "(default: the robot's home pose)")
     g = p.add_argument_group("simulated arm")
     g.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
     g.add_argument("--substeps", type=int, default=1, help="RK4 (and inner velocity loop) steps per control period")

@@ -150,11 +150,17 @@ def plot_demo(runs: Sequence[DemoRun], path: str | Path) -> Path:
 
 def plot_servo(runs: Sequence[ServoRun], path: str | Path, title: str = "Visual servoing") -> Path:
     """Per controller (rows) and course segment (columns): desired (orange) and actual (blue,
-    dashed) tip path in the table plane, x and y in mm relative to the segment's start, on a
-    common scale for the whole figure."""
+    dashed) tip path in the table plane, x and y in mm relative to the segment's start, every
+    panel on the same scale."""
     plt = _pyplot()
     fig, ax = plt.subplots(len(runs), SEGMENTS, figsize=(2.4 * SEGMENTS, 2.3 * max(len(runs), 1) + 0.8),
-                           squeeze=False, sharex="col", sharey="col")
+                           squeeze=False)
+    half = 1.0
+    for run in runs:
+        for k in range(SEGMENTS):
+            d = run.desired[run.segment == k]
+            if len(d):
+                half = max(half, 0.55 * 1000.0 * float(np.max(d[:, :2].max(axis=0) - d[:, :2].min(axis=0))))
     for row, run in enumerate(runs):
         p = run.result.pose[:, :3, 3]
         for k in range(SEGMENTS):
@@ -162,10 +168,14 @@ def plot_servo(runs: Sequence[ServoRun], path: str | Path, title: str = "Visual 
             a = ax[row, k]
             if np.any(sel):
                 o = run.desired[sel][0]
-                a.plot(1000 * (run.desired[sel, 0] - o[0]), 1000 * (run.desired[sel, 1] - o[1]), color="tab:orange")
+                dx, dy = 1000 * (run.desired[sel, 0] - o[0]), 1000 * (run.desired[sel, 1] - o[1])
+                a.plot(dx, dy, color="tab:orange")
                 a.plot(1000 * (p[sel, 0] - o[0]), 1000 * (p[sel, 1] - o[1]), color="tab:blue", linestyle="--")
+                cx, cy = 0.5 * (dx.min() + dx.max()), 0.5 * (dy.min() + dy.max())
+                a.set_xlim(cx - half, cx + half)   # the same scale in every panel
+                a.set_ylim(cy - half, cy + half)
             a.tick_params(labelsize="x-small")
-            a.set_aspect("equal", adjustable="datalim")
+            a.set_aspect("equal", adjustable="box")
             if row == 0:
                 a.set_title(f"segment {k + 1}", fontsize="small")
             if row == len(runs) - 1:

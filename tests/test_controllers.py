@@ -291,3 +291,50 @@ def test_feedforward_ignores_the_state(sawyer):
     q = home_configuration(sawyer)
     ref = Reference(joint=JointSample(q, np.arange(7.0), np.zeros(7)))
     np.testing.assert_array_equal(FeedforwardJointVelocity(sawyer).command(q + 1.0, np.ones(7), ref), np.arange(7.0))
+
+
+def test_the_as_printed_law_is_positive_feedback_and_diverges(sawyer):
+    """e = q_d - q fed back as -Kv edot - Kp e (the MLS form with the other error sign): the
+    error obeys edd - Kv edot - Kp e = 0, which grows as exp(r t) with r = (Kv + sqrt(Kv^2 +
+    4 Kp)) / 2 = 48.28 /s for Kp 400, Kv 40 (fitted at 1 kHz: 47.4 /s). On sawyer's circle the
+    run is stopped (joint error > 1 rad) at t = 0.30 s, measured (0.31 s with torque limits);
+    the MLS form with its own error sign tracks."""
+    from controllers.experiments import run_tracking
+
+    options = PlantOptions(rate=1000.0, torque_limits=False)
+    bad = run_tracking(sawyer, "computed_torque_as_printed", "circle", options, time_scale=0.2)
+    assert bad.metrics["diverged_at"] is not None and bad.metrics["diverged_at"] < 1.0
+    e = np.abs(bad.result.q_desired - bad.result.q).max(axis=1)
+    sel = (e > 1e-4) & (e < 1e-1)
+    rate = np.polyfit(bad.result.t[sel], np.log(e[sel]), 1)[0]
+    assert abs(rate - (40.0 + np.sqrt(1600.0 + 1600.0)) / 2.0) < 0.05 * 48.28, rate
+    good = run_tracking(sawyer, "computed_torque_mls", "circle", options, time_scale=0.2)
+    assert good.metrics["diverged_at"] is None and good.metrics["max_position_error"] < 1e-4
+
+
+def test_workspace_velocity_frames(sawyer):
+    """The three error frames agree for a scalar gain and differ for a non-uniform one
+    (a translation-only body gain acts along tip axes, a spatial one mixes in w x p)."""
+    q0 = home_configuration(sawyer)
+    g0 = sawyer.fk(q0)
+    target = g0.copy()
+    target[:3, :3] = g0[:3, :3] @ so3_exp(np.array([0.05, -0.03, 0.02]))
+    target[:3, 3] += [0.01, -0.02, 0.015]
+    ref = Reference(task=TaskSample(target, np.zeros(6), np.zeros(6)))
+    cmd = {f: WorkspaceVelocity(sawyer, Kp=2.0, frame=f).command(q0, np.zeros(7), ref) for f in ("tip", "spatial", "body")}
+    np.testing.assert_allclose(cmd["spatial"], cmd["tip"], atol=1e-12)
+    np.testing.assert_allclose(cmd["body"], cmd["tip"], atol=1e-12)
+    K = [0.08, 1.2, 0.04, 0.2, 0.2, 0.2]
+    J = sawyer.J(q0)
+    xi_b = se3_log(se3_inverse(g0) @ target)
+    R, p = g0[:3, :3], g0[:3, 3]
+    body = J @ WorkspaceVelocity(sawyer, Kp=K, frame="body").command(q0, np.zeros(7), ref)
+    np.testing.assert_allclose(body, np.concatenate([R @ (np.array(K[:3]) * xi_b[:3]), R @ (np.array(K[3:]) * xi_b[3:])]),
+                               atol=1e-9)
+    xi_s = adjoint(g0) @ xi_b
+    U_s = np.array(K) * xi_s
+    spatial = J @ WorkspaceVelocity(sawyer, Kp=K, frame="spatial").command(q0, np.zeros(7), ref)
+    np.testing.assert_allclose(spatial, np.concatenate([U_s[:3] + np.cross(U_s[3:], p), U_s[3:]]), atol=1e-9)
+    assert np.abs(spatial - body).max() > 1e-3
+    with pytest.raises(ControllerError, match="frame"):
+        WorkspaceVelocity(sawyer, Kp=1.0, frame="world")

@@ -1,8 +1,10 @@
 """The seeds' experiments: every controller on every trajectory, the servo course, the commands.
 
 Tracking runs use a 250 Hz control loop (the commands default to 1 kHz) so that the whole
-matrix stays fast; the bounds below hold at 250 Hz and are about twice the largest error
-measured over all seven trajectories on sawyer, baxter_left and baxter_right.
+matrix stays fast; velocity controllers drive the default velocity-controlled arm (inner PI
+loop of 10 Hz bandwidth at 1 kHz on the rigid-body plant). The bounds below hold at 250 Hz
+and are about twice the largest error measured over the seven trajectories on sawyer and
+line, circle and arbitrary on baxter_left and baxter_right.
 """
 
 from __future__ import annotations
@@ -25,16 +27,16 @@ RATE = 250.0
 # controller: (max tip position error [m], max orientation error [rad]); measured maxima
 # over the seven trajectories and three arms at 250 Hz in the comments.
 BOUNDS = {
-    "computed_torque": (5e-5, 3e-4),              # 0.029 mm, 0.156 mrad
-    "computed_torque_mls": (5e-5, 3e-4),          # 0.029 mm, 0.156 mrad
-    "computed_torque_no_coriolis": (7e-4, 1.7e-3),  # 0.351 mm, 0.844 mrad (no Coriolis term)
-    "pd_gravity": (1.2e-3, 5e-3),                 # 0.576 mm, 2.47 mrad (no feed-forward)
-    "resolved_acceleration": (5e-5, 3e-4),        # 0.029 mm, 0.156 mrad
-    "joint_velocity_pd": (1e-4, 2.5e-4),          # 0.046 mm, 0.106 mrad
-    "joint_velocity_ff": (1e-3, 1.6e-3),          # 0.456 mm, 0.769 mrad (open loop, Euler-integrated arm)
-    "workspace_velocity": (1e-4, 2.5e-4),         # 0.046 mm, 0.106 mrad
+    "computed_torque": (5e-5, 3e-4),              # 0.023 mm, 0.153 mrad
+    "computed_torque_mls": (5e-5, 3e-4),          # 0.023 mm, 0.153 mrad
+    "computed_torque_no_coriolis": (7e-4, 1.7e-3),  # 0.298 mm, 0.612 mrad (no Coriolis term)
+    "pd_gravity": (1.2e-3, 5e-3),                 # 0.502 mm, 2.47 mrad (no feed-forward)
+    "resolved_acceleration": (5e-5, 3e-4),        # 0.023 mm, 0.156 mrad
+    "joint_velocity_pd": (3e-4, 1.5e-3),          # 0.147 mm, 0.734 mrad (inner velocity loop lag)
+    "joint_velocity_ff": (7e-4, 5.5e-3),          # 0.351 mm, 2.67 mrad (open loop)
+    "workspace_velocity": (3e-4, 1.6e-3),         # 0.156 mm, 0.774 mrad
 }
-FINAL = 5e-6  # final tip error of every run [m]; measured at most 0.7 um (open loop)
+FINAL = 5e-6  # final tip error of every run [m]; measured at most 0.84 um (open loop)
 
 
 def _check(runs) -> None:
@@ -66,21 +68,27 @@ def test_every_controller_tracks_seed_002_trajectories_on_baxter(models, robot, 
     _check(run_comparison(models(robot), trajectory, options=PlantOptions(rate=RATE)))
 
 
-def test_under_realistic_errors_feedback_beats_open_loop(models):
-    """Sawyer on the circle with sensor noise, a 20 ms velocity loop and an unmodelled 1 kg
-    payload. Measured max errors: joint velocity PD 0.50 mm, workspace 0.51 mm, open loop
-    2.7 mm; torque controllers 8.2-8.4 mm (the payload's weight is not in their model and
-    PD feedback leaves a steady sag; the velocity-controlled arm's inner loop is ideal
-    and does not see it). Resolved acceleration's self-motion drifts 0.40 rad under the
-    payload and is held there by its posture term (bound 1 rad)."""
-    opts = PlantOptions(rate=RATE, payload=1.0, q_noise=1e-4, qd_noise=1e-3, velocity_lag=0.02, seed=4)
+def test_every_controller_feels_an_unmodelled_payload(models):
+    """Sawyer on the circle with sensor noise and an unmodelled 1 kg payload, velocity
+    controllers on the inner PI velocity loop (10 Hz) of the rigid-body arm. Measured max /
+    final tip errors at 250 Hz: torque controllers 8.2-8.4 / 7.9-8.1 mm (the payload's weight
+    is not in their model and PD feedback leaves a steady sag); joint velocity PD 1.38 /
+    0.015 mm and workspace velocity 1.45 / 0.015 mm (the outer feedback removes the sag the
+    inner loop lets through while its integral builds up); open loop 2.09 / 1.70 mm: that
+    sag is never recovered. Without the payload every controller is below 0.4 mm.
+    Resolved acceleration's self-motion drifts 0.40 rad and is held by its posture term."""
+    opts = PlantOptions(rate=RATE, payload=1.0, q_noise=1e-4, qd_noise=1e-3, seed=4)
     m = {r.controller: r.metrics for r in run_comparison(models("sawyer"), "circle", options=opts)}
-    ff = m["joint_velocity_ff"]["max_position_error"]
+    for name in CONTROLLERS:
+        assert m[name]["max_position_error"] > 1e-3, name          # every controller feels it
+    ff = m["joint_velocity_ff"]
+    assert ff["final_position_error"] > 1e-3                     # the open loop never recovers
     for name in ("joint_velocity_pd", "workspace_velocity"):
-        assert m[name]["max_position_error"] < ff / 3
+        assert m[name]["max_position_error"] < ff["max_position_error"]
+        assert m[name]["final_position_error"] < 1e-4
     for name in ("computed_torque", "computed_torque_mls", "computed_torque_no_coriolis", "pd_gravity",
                  "resolved_acceleration"):
-        assert 1e-3 < m[name]["max_position_error"] < 2e-2
+        assert 5e-3 < m[name]["max_position_error"] < 2e-2
         assert m[name]["max_joint_error"] < 1.0  # resolved acceleration's self-motion stays bounded
 
 
@@ -137,8 +145,11 @@ class _Stdin:
 
 def test_demo_command_writes_both_paths(tmp_path, capsys):
     assert _main(["demo", "planar2", "--control", "task", "--out", str(tmp_path)]) == 0
-    for name in ("task.png", "paths.png", "metrics.json"):
+    for name in ("task.png", "paths.png", "series.png", "arm.png", "demo.gif", "series.npz", "metrics.json"):
         assert (tmp_path / name).stat().st_size > 0
+    with np.load(tmp_path / "series.npz") as series:
+        assert {"joint/t", "joint/q", "task/pose", "task/torque"} <= set(series.files)
+        assert series["task/q"].shape == (len(series["task/t"]), 2)
     data = json.loads((tmp_path / "metrics.json").read_text())
     assert data["runs"]["task"]["max_line_deviation"] < 1e-3 < data["runs"]["joint"]["max_line_deviation"]
     assert "task space" in capsys.readouterr().out
@@ -146,7 +157,7 @@ def test_demo_command_writes_both_paths(tmp_path, capsys):
 
 def test_demo_without_control_and_terminal_names_the_flag(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(sys, "stdin", _Stdin(tty=False))
-    assert _main(["demo", "planar2", "--out", str(tmp_path)]) == 2
+    assert _main(["demo", "planar2", "--no-gif", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "--control joint" in err and "--control task" in err
     assert not (tmp_path / "metrics.json").exists()
@@ -154,15 +165,26 @@ def test_demo_without_control_and_terminal_names_the_flag(tmp_path, capsys, monk
 
 def test_demo_asks_on_a_terminal(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(sys, "stdin", _Stdin(tty=True, text="1\n"))
-    assert _main(["demo", "planar2", "--out", str(tmp_path)]) == 0
+    assert _main(["demo", "planar2", "--no-gif", "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert out.startswith("Select feedback signal\n1: Joint Space\n2: Task Space\n")
     assert (tmp_path / "joint.png").exists() and json.loads((tmp_path / "metrics.json").read_text())["control"] == "joint"
-    monkeypatch.setattr(sys, "stdin", _Stdin(tty=True, text="3\n"))
-    assert _main(["demo", "planar2", "--out", str(tmp_path)]) == 2
-    monkeypatch.setattr(sys, "stdin", _Stdin(tty=True, text=""))      # end of input: no answer
-    assert _main(["demo", "planar2", "--out", str(tmp_path)]) == 2
+    monkeypatch.setattr(sys, "stdin", _Stdin(tty=True, text="3\n2\n"))  # a wrong answer is asked again
+    assert _main(["demo", "planar2", "--no-gif", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("Select feedback signal") == 2 and "please answer 1 or 2" in out
+    assert json.loads((tmp_path / "metrics.json").read_text())["control"] == "task"
+    monkeypatch.setattr(sys, "stdin", _Stdin(tty=True, text="3\n"))     # then end of input: no answer
+    assert _main(["demo", "planar2", "--no-gif", "--out", str(tmp_path)]) == 2
     assert "--control joint|task" in capsys.readouterr().err
+
+
+def test_demo_reads_a_piped_answer(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(sys, "stdin", _Stdin(tty=False, text="2\n"))
+    assert _main(["demo", "planar2", "--no-gif", "--out", str(tmp_path)]) == 0
+    assert json.loads((tmp_path / "metrics.json").read_text())["control"] == "task"
+    monkeypatch.setattr(sys, "stdin", _Stdin(tty=False, text="3\n2\n"))  # piped: one chance only
+    assert _main(["demo", "planar2", "--no-gif", "--out", str(tmp_path)]) == 2
 
 
 def test_track_command_writes_figures_and_metrics(models, tmp_path, capsys):
@@ -196,7 +218,10 @@ def test_compare_and_servo_commands(models, tmp_path, capsys):
     assert all(f"| {name} |" in table for name in CONTROLLERS)
     rows = json.loads((tmp_path / "c" / "metrics.json").read_text())
     assert [r["controller"] for r in rows] == list(CONTROLLERS)
-    assert (tmp_path / "c" / "comparison.png").exists() and (tmp_path / "c" / "table.md").exists()
+    for name in ("comparison.png", "tip_errors.png", "torques.png", "table.md", "series.npz"):
+        assert (tmp_path / "c" / name).stat().st_size > 0, name
+    assert rows[0]["plant"]["rate"] == 100.0 and rows[0]["plant"]["velocity_loop"] == "arm"
+    assert "100 Hz, velocity loop 10 Hz, no payload, exact model" in table
 
     assert _main(["servo", "planar2", "--controllers", "workspace_velocity,joint_velocity_ff", "--rate", "50",
                   "--out", str(tmp_path / "s")]) == 0
@@ -233,3 +258,33 @@ def test_torque_controllers_settle_against_coulomb_friction(controller, models):
     m = run.metrics
     assert m["max_position_error"] < 0.6e-3, m
     assert m["final_position_error"] < 0.6e-3, m
+
+
+def test_track_command_options_reach_the_run(models, tmp_path, capsys):
+    """--kp/--kv, --time-scale, --q0 and the plant options end up in the run and metrics.json."""
+    models("planar2")
+    out = tmp_path / "t"
+    assert _main(["track", "planar2", "--controller", "joint_velocity_pd", "--trajectory", "quintic", "--rate", "100",
+                  "--kp", "5,6", "--kv", "0.1", "--time-scale", "0.5", "--q0=-0.3,1.5", "--payload", "0.2",
+                  "--model-error", "0.1", "--command-delay", "1", "--measurement-delay", "2", "--out", str(out)]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["duration"] == pytest.approx(2.5 + 1.0)
+    plant = m["plant"]
+    assert (plant["payload"], plant["model_error"], plant["command_delay"], plant["measurement_delay"]) == (0.2, 0.1, 1, 2)
+    assert plant["model_scale"] != 1.0
+    with np.load(out / "series.npz") as series:
+        np.testing.assert_allclose(series["joint_velocity_pd/q"][0], [-0.3, 1.5])
+        assert series["joint_velocity_pd/torque"].shape == series["joint_velocity_pd/q"].shape
+    assert "payload 0.2 kg" in capsys.readouterr().out
+
+
+def test_gain_options_are_checked(models, tmp_path, capsys):
+    import cli
+
+    models("planar2")
+    assert cli.main(["track", "planar2", "--controller", "joint_velocity_pd", "--trajectory", "quintic",
+                     "--kp", "5,6,7", "--out", str(tmp_path)]) == 2
+    assert "Kp: expected a scalar, a vector of 2" in capsys.readouterr().err
+    assert cli.main(["track", "planar2", "--controller", "joint_velocity_pd", "--trajectory", "quintic",
+                     "--kp", "fast", "--out", str(tmp_path)]) == 2
+    assert "--kp: expected a number" in capsys.readouterr().err
