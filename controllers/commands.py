@@ -110,7 +110,7 @@ def _run_arguments(p: argparse.ArgumentParser, trajectory: bool = True) -> None:
     g.add_argument("--velocity-lag", type=float, default=0.0,
                    help="with --velocity-loop ideal: first-order lag time constant [s] (default 0)")
     g.add_argument("--no-torque-limits", action="store_true", help="do not clip torques to the effort limits")
-    g.add_argument("--seed", type=int, default=0, help="seed of the noise and the model error (default 0)")
+    g.add_argument("--seed", type=int, default=0, help="random seed of the noise and the model error (default 0)")
 
 
 def _options(args: argparse.Namespace) -> PlantOptions:

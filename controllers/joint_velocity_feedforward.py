@@ -1,4 +1,4 @@
-"""Feed-forward (open-loop) joint velocity control, the seeds' baseline."""
+"""Feed-forward (open-loop) joint velocity control, the baseline of a comparison."""
 
 from __future__ import annotations
 
@@ -12,8 +12,8 @@ __all__ = ["FeedforwardJointVelocity"]
 class FeedforwardJointVelocity(Controller):
     """qd_cmd = qd_d: replays the desired joint velocities and ignores the measured state.
 
-    The open-loop baseline of seeds 001 and 002: any error (an initial offset, a lagging
-    velocity loop, noise) is never corrected and accumulates. Output: joint velocities [rad/s].
+    The open-loop baseline: any error (an initial offset, the transient of the arm's velocity
+    loop under a payload or friction, noise) is never corrected and accumulates. Output: joint velocities [rad/s].
     """
 
     output = "velocity"

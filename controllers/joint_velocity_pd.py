@@ -1,4 +1,4 @@
-"""Joint-space PD velocity control (seed 001 eq. 3, seed 002 eq. 3)."""
+"""Joint-space PD velocity control for a velocity-controlled arm."""
 
 from __future__ import annotations
 
@@ -12,12 +12,14 @@ __all__ = ["JointVelocityPD"]
 
 
 class JointVelocityPD(Controller):
-    """qd_cmd = qd_d + Kp e + Kv edot, with e = q_d - q, edot = qd_d - qd (seed 001's convention).
+    """qd_cmd = qd_d + Kp e + Kv edot, with e = q_d - q, edot = qd_d - qd.
 
     For a velocity-controlled arm. Kp [1/s] is positive definite: with an ideal velocity
     loop each joint error decays as exp(-Kp t). Kv [-] is positive semidefinite with every
     eigenvalue < 1: the measured qd follows the previous command, so edot feeds back the
-    previous command and a gain of 1 or more makes the discrete loop oscillate or diverge.
+    previous command and a gain of 1 or more makes the discrete loop oscillate or diverge
+    (on the default velocity-controlled arm the measured qd lags the command through the
+    inner loop, the same argument with a smoother loop).
     Output: joint velocities [rad/s].
     """
 

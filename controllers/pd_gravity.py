@@ -24,9 +24,9 @@ class PDGravity(Controller):
     loop needs roughly dt * Kv * lambda_max(M(q)^-1) < 2 along the whole path, so where the
     inertia falls far below M(q0) (a Panda stretching out: M(q)^-1 M(q0) reaches 15) a slow
     loop (250 Hz) with w = 20 rad/s goes unstable while 1 kHz is fine.
-    Seed 002's eq. 6 (M (qdd_d - Kv edot - Kp e) + N) is ComputedTorque(coriolis="none").
+    The form M (qdd_d - Kv edot - Kp e) + N, without Coriolis, is ComputedTorque(coriolis="none").
     With ``friction`` (default on) the joint friction the model declares is compensated
-    too, viscous * qd + coulomb * sign(qd) (measured qd); there is no acceleration term,
+    too, viscous * qd + coulomb * sign(qd_d) (the desired velocity, see JointTerms.torque); there is no acceleration term,
     so armature is not.
     """
 

@@ -15,7 +15,7 @@ __all__ = ["ResolvedAcceleration"]
 
 
 class ResolvedAcceleration(Controller):
-    """tau = M J^+ (xdd_d + Kv edot + Kp e - Jdot qd) + C qd + G  (seed 000, Luh-Walker-Paul).
+    """tau = M J^+ (xdd_d + Kv edot + Kp e - Jdot qd) + C qd + G  (Luh, Walker & Paul 1980).
 
     e = x_d - x: on the position rows p_d - p [m], on the orientation rows the rotation
     vector log(R_d R^T) [rad] (SO(3), base axes); edot = V_d - J qd with V_d the desired

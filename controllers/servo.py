@@ -1,4 +1,4 @@
-"""Visual servoing in simulation (seed 001, experiment 3): follow a marker seen by a camera.
+"""Visual servoing in simulation: follow a marker on a table seen by a slow, noisy camera.
 
 A marker moves over a table through seven straight segments. A camera sees it at a low
 rate, with pixel noise and one frame of latency; the desired tip pose is a fixed offset
@@ -25,7 +25,7 @@ __all__ = ["marker_course", "CameraReference", "SEGMENTS"]
 SEGMENTS = 7
 
 # The course on the table, relative to the point under the start pose [m]: eight marks,
-# seven segments (straight, diagonal, back and forth), like the marks of seed 001's course.
+# seven segments (straight, diagonal, back and forth), a course that exercises every direction.
 _MARKS = ((0.0, 0.0), (0.10, 0.0), (0.10, 0.10), (0.0, 0.05), (-0.08, 0.12), (-0.08, -0.05), (0.05, -0.10), (0.0, 0.0))
 
 

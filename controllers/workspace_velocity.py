@@ -1,4 +1,4 @@
-"""Workspace (Cartesian) velocity control on SE(3) (seed 001 section C, seed 002 section C)."""
+"""Workspace (Cartesian) velocity control on SE(3) (Murray, Li & Sastry 1994, chapter 4 and 5)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 
 from .base import Controller, ControllerError, Reference, RobotModel, compact_gain, default_task_rows, gain_matrix, gain_times, model_evaluator
 from .linalg import damped_gram_inverse
-from .se3 import body_to_tip_world, error_twist, se3_inverse, se3_log, spatial_to_tip_world, adjoint
+from .se3 import adjoint, body_to_tip_world, error_twist, se3_inverse, se3_log, spatial_to_tip_world
 
 __all__ = ["WorkspaceVelocity", "FRAMES"]
 
@@ -18,14 +18,14 @@ FRAMES = ("tip", "spatial", "body")
 class WorkspaceVelocity(Controller):
     """qd_cmd = J^+ (V_d + Kp xi): the MLS workspace law, written for the generated Jacobian.
 
-    MLS (and seed 001) take g_td = g_st^-1 g_sd, xi^b = log(g_td)^vee (a body twist, tip
+    MLS take g_td = g_st^-1 g_sd, xi^b = log(g_td)^vee (a body twist, tip
     axes), map it with Ad_{g_st} to the spatial twist xi^s and use the spatial Jacobian.
     ``robot.J`` is not spatial: it maps qd to [pdot; w], the tip origin's velocity in base
     axes. So the error twist is put in that form directly, xi = blockdiag(R, R) xi^b (which
     is Ad_{g_st} xi^b moved from the base origin to the tip origin, see
     :func:`controllers.se3.spatial_to_tip_world`), and the feed-forward desired twist is
     moved from the desired tip origin p_d to the current one, V_d = [pdot_d + w_d x (p - p_d); w_d]
-    (the same rigid motion as MLS's V_d^s, and as seed 002's Ad_{g_td} V_d^b).
+    (the same rigid motion as MLS's V_d^s, and as the body-frame form Ad_{g_td} V_d^b).
     Kp = diag(Kx, Ky, Kz, Kwx, Kwy, Kwz) [1/s] then acts along base axes at the tip: a pure
     orientation error commands no tip translation, whatever the gains.
 

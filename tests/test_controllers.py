@@ -1,4 +1,4 @@
-"""Controllers on the generated models: the closed-loop claims of the seeds, gains, singularities.
+"""Controllers on the generated models: closed-loop error dynamics, gains, singularities, model protocol.
 
 All closed loops run on ``generator.load`` models (planar2 and sawyer) in the simulator of
 controllers.simulation; bounds were measured and are stated with their margin.
@@ -56,10 +56,10 @@ def test_computed_torque_gives_linear_error_dynamics(models, robot_name):
 def test_coriolis_variants_on_sawyer(sawyer):
     """On a fast move (0.6-1 rad per joint in 1 s) from an initial error of 0.02 rad:
 
-    - "actual" (seed 000) follows the linear error dynamics up to the zero-order hold of
+    - "actual" follows the linear error dynamics up to the zero-order hold of
       the torque, which grows with the reference's jerk: measured 0.050 of |e0|;
-    - "desired" (seed 001, C(q, qd) qd_d) keeps a residual M^-1 C edot: measured 0.13;
-    - "none" (seed 002) leaves -M^-1 C qd, a disturbance of the speed squared: measured 8.7.
+    - "desired" (MLS form, C(q, qd) qd_d) keeps a residual M^-1 C edot: measured 0.13;
+    - "none" leaves -M^-1 C qd, a disturbance of the speed squared: measured 8.7.
     All three settle once the reference rests (measured final errors <= 1.4e-7 rad).
     """
     q0 = home_configuration(sawyer)
@@ -78,7 +78,7 @@ def test_coriolis_variants_on_sawyer(sawyer):
 
 
 def test_resolved_acceleration_moves_planar2_tip_on_a_straight_line(planar2):
-    """Seed 000: task-space feedback moves the tip on a straight line (within 1 mm; measured
+    """Task-space feedback moves the tip on a straight line (within 1 mm; measured
     0.19 mm at 1 kHz), joint-space feedback on a curve (measured 0.18 m off the line)."""
     task = run_demo(planar2, "task")
     joint = run_demo(planar2, "joint")

@@ -1,4 +1,4 @@
-"""The seeds' experiments: every controller on every trajectory, the servo course, the commands.
+"""The experiments: every controller on every trajectory, the servo course, the commands.
 
 Tracking runs use a 250 Hz control loop (the commands default to 1 kHz) so that the whole
 matrix stays fast; velocity controllers drive the default velocity-controlled arm (inner PI
@@ -93,7 +93,7 @@ def test_every_controller_feels_an_unmodelled_payload(models):
 
 
 def test_visual_servo_follows_the_marker_through_seven_segments(models):
-    """Seed 001 experiment 3 at 100 Hz with a 30 Hz camera (one frame late, 0.5 mm noise).
+    """Visual servoing at 100 Hz with a 30 Hz camera (one frame late, 0.5 mm noise).
     The camera latency dominates: measured rms errors 1.8 mm (workspace velocity, joint
     velocity PD) and 3.3 mm (open loop); every segment is followed (per-segment rms at
     most 1.9 mm and 3.8 mm)."""

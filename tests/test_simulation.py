@@ -1,15 +1,15 @@
-"""The simulated arm: integrator order, limits, noise, payload, velocity-controlled arm, speed."""
+"""The simulated arm: integrator order, limits, noise, payload, velocity-controlled arm.
+
+The speed of the closed loop is measured by bench/controllers.py, not asserted here."""
 
 from __future__ import annotations
-
-import time
 
 import numpy as np
 import pytest
 
 from controllers import ComputedTorque, Reference
 from controllers.base import Controller
-from controllers.experiments import home_configuration, make_reference, make_trajectory
+from controllers.experiments import home_configuration
 from controllers.references import ConstantReference, JointReference
 from controllers.simulation import PlantOptions, SimulationError, TorquePlant, simulate
 from controllers.trajectories import JointSample, Quintic
@@ -143,16 +143,3 @@ def test_bad_setup_is_rejected(sawyer):
         PlantOptions(payload=-1.0)
     with pytest.raises(SimulationError, match=r"expected shape \(7,\)"):
         simulate(sawyer, _Constant(sawyer, np.zeros(7)), _hold(7, 0.1), np.zeros(6))
-
-
-def test_ten_seconds_at_one_kilohertz_on_a_7_joint_arm_takes_seconds(sawyer):
-    """The issue's budget: 10 s at 1 kHz on a 7-joint arm in at most a few seconds.
-    Measured (development machine, computed torque on the 10 s circle): 0.9 s for the
-    simulation, 1.2 s for the inverse kinematics of the reference. Bound 10 s for CI."""
-    q0 = home_configuration(sawyer)
-    ref = make_reference(sawyer, make_trajectory("circle", sawyer, q0), q0, 1000.0)
-    start = time.perf_counter()
-    res = simulate(sawyer, ComputedTorque(sawyer, Kp=400.0, Kv=40.0), ref, q0, duration=10.0)
-    elapsed = time.perf_counter() - start
-    assert len(res.t) == 10001
-    assert elapsed < 10.0, f"{elapsed:.2f} s"
