@@ -65,7 +65,8 @@ def solve_ik(robot: RobotModel, target: np.ndarray, q0: Sequence[float], rows: S
 
 def joint_trajectory_from_task(robot: RobotModel, trajectory: TaskTrajectory, q0: Sequence[float], dt: float,
                                rows: Sequence[int] | None = None, tol: float = 1e-10,
-                               posture_gain: float = 1.0, accept: float = 1e-6) -> SampledJointTrajectory:
+                               posture_gain: float = 1.0, accept: float = 1e-6,
+                               max_iterations: int = 200) -> SampledJointTrajectory:
     """A joint trajectory whose tip follows ``trajectory``, sampled every ``dt`` [s].
 
     Each sample is solved by :func:`solve_ik` warm-started from the previous one (the first
@@ -96,7 +97,7 @@ def joint_trajectory_from_task(robot: RobotModel, trajectory: TaskTrajectory, q0
             J = robot.J(guess)[r]
             z = alpha * (q_rest - guess)
             guess = guess + z - damped_solve(J, J @ z)
-        res = solve_ik(robot, trajectory.sample(k * dt).pose, guess, rows=rows, tol=tol)
+        res = solve_ik(robot, trajectory.sample(k * dt).pose, guess, rows=rows, tol=tol, max_iterations=max_iterations)
         if res.error > accept:
             raise IKError(f"inverse kinematics failed at t = {k * dt:.4f} s on {robot.name}: "
                           f"pose error {res.error:.3g} after {res.iterations} iterations, more than the accepted "

@@ -281,6 +281,58 @@ class _Log:
         self.has_joint = False
 
 
+class _Arm:
+    """The plant simulate drives over one control period: the torque arm, the kinematic
+    velocity arm, or the velocity arm behind its inner loop (see the module docstring)."""
+
+    def __init__(self, robot: RobotModel, output: str, options: PlantOptions, q0: np.ndarray):
+        n = int(robot.n)
+        self.torque = output == "torque"
+        self.kinematic = not self.torque and options.velocity_loop == "ideal"
+        self.dt = 1.0 / options.rate
+        self.plant = TorquePlant(robot, options.payload, options.model_scale(), options.viscous_error,
+                                 options.coulomb_error)
+        effort = _limit(robot.effort_limit, n)
+        clip = options.torque_limits and bool(np.any(np.isfinite(effort)))
+        self.loop = None if self.torque or self.kinematic else VelocityLoop(robot, q0, options.velocity_bandwidth,
+                                                                           effort if clip else None)
+        # Integration steps per tick: the substeps, and for the inner loop at least INNER_RATE.
+        self.steps = options.substeps if self.loop is None else max(options.substeps,
+                                                                    math.ceil(INNER_RATE / options.rate - 1e-9))
+        self.lag = options.velocity_lag
+        self.decay = math.exp(-self.dt / self.lag) if self.lag > 0 else 0.0
+
+    def torque_at(self, q: np.ndarray, qd: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """The joint torque [N m] the arm applies at this state for command u (NaN: kinematic arm)."""
+        if self.torque:
+            return u
+        if self.loop is None:
+            return np.full_like(u, np.nan)
+        return self.loop.torque(q, qd, u)[0]
+
+    def advance(self, q: np.ndarray, qd: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+        """The state after one control period with command u held, and whether the inner loop
+        clipped its torque."""
+        h = self.dt / self.steps
+        if self.torque:
+            for _ in range(self.steps):
+                q, qd = self.plant.step(q, qd, u, h)
+            return q, qd, False
+        if self.kinematic:
+            if self.lag > 0:
+                # Exact solution of qd' = (u - qd)/lag over dt, u held.
+                return (q + u * self.dt + (qd - u) * self.lag * (1.0 - self.decay), u + (qd - u) * self.decay, False)
+            return q + u * self.dt, u.copy(), False
+        clipped = False
+        for _ in range(self.steps):
+            tau, clip = self.loop.torque(q, qd, u)
+            clipped |= clip
+            if not clip:
+                self.loop.integrate(qd, u, h)   # anti-windup: hold the integral while clipped
+            q, qd = self.plant.step(q, qd, tau, h)
+        return q, qd, clipped
+
+
 def simulate(robot: RobotModel, controller: Controller, reference: ReferenceSource, q0: np.ndarray,
              duration: float | None = None, qd0: np.ndarray | None = None,
              options: PlantOptions = PlantOptions(), progress: TextIO | None = None,
@@ -303,34 +355,19 @@ def simulate(robot: RobotModel, controller: Controller, reference: ReferenceSour
     if controller.output not in ("torque", "velocity"):
         raise SimulationError(f"controller output must be 'torque' or 'velocity', got {controller.output!r}")
     T = reference.duration if duration is None else float(duration)
-    dt = 1.0 / options.rate
-    steps = int(round(T / dt))
-    N = steps + 1
-    torque = controller.output == "torque"
-    effort = _limit(robot.effort_limit, n)
-    speed = _limit(robot.velocity_limit, n)
-    limit = effort if torque else speed
-    use_limit = (options.torque_limits if torque else options.velocity_limits) and bool(np.any(np.isfinite(limit)))
-    plant = TorquePlant(robot, options.payload, options.model_scale(), options.viscous_error, options.coulomb_error)
-    kinematic = not torque and options.velocity_loop == "ideal"
-    loop = None if torque or kinematic else VelocityLoop(
-        robot, q, options.velocity_bandwidth,
-        effort if options.torque_limits and bool(np.any(np.isfinite(effort))) else None)
-    h = dt / options.substeps
-    inner = max(options.substeps, math.ceil(INNER_RATE / options.rate - 1e-9))   # inner-loop steps per tick
-    lag = options.velocity_lag
-    decay = math.exp(-dt / lag) if lag > 0 else 0.0
+    arm = _Arm(robot, controller.output, options, q)
+    steps = int(round(T / arm.dt))
+    limit = _limit(robot.effort_limit if arm.torque else robot.velocity_limit, n)
+    use_limit = (options.torque_limits if arm.torque else options.velocity_limits) and bool(np.any(np.isfinite(limit)))
     rng = np.random.default_rng(options.seed)
     noisy = options.q_noise > 0 or options.qd_noise > 0
     measured: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=options.measurement_delay + 1)
     pending: deque[np.ndarray] = deque()
-    log = _Log(N, n)
-    saturated = 0
-    diverged_at = None
-    report_every = max(1, N // 10)
-
-    for k in range(N):
-        t = k * dt
+    log = _Log(steps + 1, n)
+    saturated, diverged_at, k = 0, None, 0
+    report_every = max(1, (steps + 1) // 10)
+    for k in range(steps + 1):
+        t = k * arm.dt
         ref = reference.at(t)
         measured.append((q, qd))
         qm, qdm = measured[0]          # the state measurement_delay ticks ago (the oldest kept)
@@ -338,16 +375,15 @@ def simulate(robot: RobotModel, controller: Controller, reference: ReferenceSour
             qm = qm + options.q_noise * rng.standard_normal(n)
             qdm = qdm + options.qd_noise * rng.standard_normal(n)
         u = np.asarray(controller.command(qm, qdm, ref), dtype=float)
-        clipped_now = False
+        clipped = False
         if use_limit:
-            clipped = np.clip(u, -limit, limit)
-            clipped_now = not np.array_equal(clipped, u)
-            u = clipped
+            limited = np.clip(u, -limit, limit)
+            clipped, u = not np.array_equal(limited, u), limited
         pending.append(u)
         # A command reaches the arm command_delay ticks late; until the first one arrives the
         # arm receives the first command (a torque arm would otherwise fall).
         applied = pending.popleft() if len(pending) > options.command_delay else pending[0]
-        log.q[k], log.qd[k], log.u[k] = q, qd, u
+        log.q[k], log.qd[k], log.u[k], log.tau[k] = q, qd, u, arm.torque_at(q, qd, applied)
         if ref.task is not None:
             log.pose_d[k], log.twist_d[k] = ref.task.pose, ref.task.twist
         if ref.joint is not None:
@@ -355,48 +391,28 @@ def simulate(robot: RobotModel, controller: Controller, reference: ReferenceSour
             log.qdes[k], log.qddes[k] = ref.joint.q, ref.joint.qd
             if divergence_limit is not None and float(np.max(np.abs(ref.joint.q - q))) > divergence_limit:
                 diverged_at = t
-                saturated += clipped_now
-                break
         if progress is not None and k % report_every == 0:
             print(f"  {type(controller).__name__}: t = {t:6.2f} / {T:.2f} s", file=progress)
-        if torque:
-            log.tau[k] = applied
-        if k == steps:
-            saturated += clipped_now
-            if loop is not None:
-                log.tau[k] = loop.torque(q, qd, applied)[0]
+        if k == steps or diverged_at is not None:
+            saturated += clipped
             break
-        if torque:
-            for _ in range(options.substeps):
-                q, qd = plant.step(q, qd, applied, h)
-        elif kinematic:
-            if lag > 0:
-                # Exact solution of qd' = (u - qd)/lag over dt, u held.
-                q = q + applied * dt + (qd - applied) * lag * (1.0 - decay)
-                qd = applied + (qd - applied) * decay
-            else:
-                q = q + applied * dt
-                qd = applied.copy()
-        else:
-            for s in range(inner):
-                tau, clip = loop.torque(q, qd, applied)
-                clipped_now |= clip
-                if s == 0:
-                    log.tau[k] = tau
-                if not clip:
-                    loop.integrate(qd, applied, dt / inner)   # anti-windup: hold the integral while clipped
-                q, qd = plant.step(q, qd, tau, dt / inner)
-        saturated += clipped_now
+        q, qd, inner_clipped = arm.advance(q, qd, applied)
+        saturated += clipped or inner_clipped
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
             raise SimulationError(f"{type(controller).__name__} on {robot.name}: "
-                                  f"the state became non-finite at t = {t + dt:.4f} s")
+                                  f"the state became non-finite at t = {t + arm.dt:.4f} s")
+    return _result(robot, controller, options, log, k + 1, saturated, diverged_at)
 
-    last = N if diverged_at is None else k + 1
+
+def _result(robot: RobotModel, controller: Controller, options: PlantOptions, log: _Log, last: int,
+            saturated: int, diverged_at: float | None) -> SimulationResult:
+    """The SimulationResult of the first ``last`` ticks, with the true tip pose and twist."""
     q_log, qd_log = log.q[:last], log.qd[:last]
     pose = np.array([robot.fk(x) for x in q_log])
     twist = np.array([robot.J(x) @ v for x, v in zip(q_log, qd_log)])
     return SimulationResult(
-        controller=type(controller).__name__, output=controller.output, t=np.arange(last) * dt, q=q_log, qd=qd_log,
-        command=log.u[:last], pose=pose, twist=twist, pose_desired=log.pose_d[:last], twist_desired=log.twist_d[:last],
-        q_desired=log.qdes[:last] if log.has_joint else None, qd_desired=log.qddes[:last] if log.has_joint else None,
-        saturated=saturated, options=options, torque=log.tau[:last], diverged_at=diverged_at)
+        controller=type(controller).__name__, output=controller.output, t=np.arange(last) / options.rate, q=q_log,
+        qd=qd_log, command=log.u[:last], pose=pose, twist=twist, pose_desired=log.pose_d[:last],
+        twist_desired=log.twist_d[:last], q_desired=log.qdes[:last] if log.has_joint else None,
+        qd_desired=log.qddes[:last] if log.has_joint else None, saturated=saturated, options=options,
+        torque=log.tau[:last], diverged_at=diverged_at)
