@@ -2,7 +2,8 @@
 
 For each controller on a 7-joint arm (default sawyer): the median time of one
 ``controller.command(q, qd, reference)`` call from Python at states along a circle, and the
-wall time of simulating 10 s at 1 kHz (RK4, one substep) on the generated forward dynamics.
+wall time of simulating 10 s at 1 kHz (RK4, one substep) on the generated forward dynamics
+(velocity controllers behind the inner velocity loop of the velocity-controlled arm).
 Targets of issue 3: a tick at most about 20 us; 10 s at 1 kHz in at most a few seconds.
 
     python bench/controllers.py [ROBOT]

@@ -67,6 +67,7 @@ class RobotModel(Protocol):
 
     name: str
     n: int
+    joint_names: list[str]       # (n,) in chain order
     gravity: np.ndarray          # (3,) gravity in the base frame [m/s^2]
     lower: np.ndarray            # (n,) joint lower limits [rad or m], -inf when none
     upper: np.ndarray            # (n,) joint upper limits [rad or m], +inf when none
@@ -86,8 +87,8 @@ class RobotModel(Protocol):
     def all(self, q: np.ndarray, qd: np.ndarray) -> tuple[Any, ...]: ...
 
 
-MODEL_MEMBERS: tuple[str, ...] = ("name", "n", "gravity", "lower", "upper", "velocity_limit", "effort_limit",
-                                  "armature", "viscous", "coulomb", "M", "C", "G", "J", "Jdot", "fk",
+MODEL_MEMBERS: tuple[str, ...] = ("name", "n", "joint_names", "gravity", "lower", "upper", "velocity_limit",
+                                  "effort_limit", "armature", "viscous", "coulomb", "M", "C", "G", "J", "Jdot", "fk",
                                   "forward_dynamics", "all")
 
 

@@ -97,6 +97,8 @@ def _run_arguments(p: argparse.ArgumentParser, trajectory: bool = True) -> None:
     g.add_argument("--payload", type=float, default=0.0, help="unmodelled tip payload [kg] (default 0)")
     g.add_argument("--model-error", type=float, default=0.0,
                    help="plant rigid-body dynamics = model's x (1 + d), d uniform in [-E, E] from --seed (default 0)")
+    g.add_argument("--plant-model", help="robot name or description file generated as the plant (same joints, "
+                                        "other parameters; default: the controller's model)")
     g.add_argument("--viscous-error", type=float, default=0.0, help="unmodelled viscous friction [N m s/rad] per joint")
     g.add_argument("--coulomb-error", type=float, default=0.0, help="unmodelled Coulomb friction [N m] per joint")
     g.add_argument("--command-delay", type=int, default=0, help="ticks before a command reaches the arm (default 0)")
@@ -119,7 +121,7 @@ def _options(args: argparse.Namespace) -> PlantOptions:
                         command_delay=args.command_delay, measurement_delay=args.measurement_delay,
                         q_noise=args.q_noise, qd_noise=args.qd_noise, velocity_loop=args.velocity_loop,
                         velocity_bandwidth=args.velocity_bandwidth, velocity_lag=args.velocity_lag,
-                        torque_limits=not args.no_torque_limits, seed=args.seed)
+                        torque_limits=not args.no_torque_limits, seed=args.seed, plant_model=args.plant_model)
 
 
 def _numbers(text: str | None, flag: str) -> float | np.ndarray | None:

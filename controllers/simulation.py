@@ -54,6 +54,8 @@ class PlantOptions:
     which the controller sees an old state.
     q_noise [rad], qd_noise [rad/s]: standard deviations of Gaussian noise on the measured
     state, drawn from ``seed``.
+    plant_model: a robot name or description file whose generated model is the plant (same
+    joints as the controller's model, other parameters); None: the controller's model.
     velocity_loop: "arm" (an inner PI joint-velocity loop on the rigid-body plant, closed-loop
     bandwidth ``velocity_bandwidth`` [Hz]) or "ideal" (joint velocity = command, or a first
     order lag of time constant ``velocity_lag`` [s]); only velocity controllers use it.
@@ -75,6 +77,7 @@ class PlantOptions:
     velocity_loop: str = "arm"
     velocity_bandwidth: float = 10.0
     velocity_lag: float = 0.0
+    plant_model: str | None = None
 
     def __post_init__(self) -> None:
         for name in ("rate", "velocity_bandwidth"):
@@ -119,7 +122,10 @@ class PlantOptions:
             parts.append(f"velocity loop {self.velocity_bandwidth:g} Hz" if self.velocity_loop == "arm"
                          else ("ideal velocity loop" + (f", lag {self.velocity_lag:g} s" if self.velocity_lag else "")))
         parts.append(f"payload {self.payload:g} kg" if self.payload else "no payload")
-        parts.append(f"model error {self.model_error:g} (x{self.model_scale():.3f})" if self.model_error else "exact model")
+        if self.plant_model is not None:
+            parts.append(f"plant model {self.plant_model}")
+        parts.append(f"model error {self.model_error:g} (x{self.model_scale():.3f})" if self.model_error
+                     else ("same parameters" if self.plant_model is None else ""))
         if self.viscous_error or self.coulomb_error:
             parts.append(f"extra friction {self.viscous_error:g} N m s/rad, {self.coulomb_error:g} N m")
         if self.command_delay or self.measurement_delay:
@@ -128,7 +134,7 @@ class PlantOptions:
             parts.append(f"noise {self.q_noise:g} rad, {self.qd_noise:g} rad/s")
         if not self.torque_limits:
             parts.append("no torque limits")
-        return ", ".join(parts)
+        return ", ".join(p for p in parts if p)
 
 
 @dataclass(frozen=True)
@@ -281,18 +287,34 @@ class _Log:
         self.has_joint = False
 
 
+def plant_robot(robot: RobotModel, options: PlantOptions) -> RobotModel:
+    """The model the plant integrates: ``robot`` or, with ``options.plant_model``, that one
+    loaded with generator.load (it must have the same joints, in the same order)."""
+    if options.plant_model is None:
+        return robot
+    import generator
+
+    other = require_model(generator.load(options.plant_model, verbose=False))
+    if list(other.joint_names) != list(robot.joint_names):
+        raise SimulationError(f"plant_model {options.plant_model}: its joints {list(other.joint_names)} differ from "
+                              f"the controller's model {robot.name}'s {list(robot.joint_names)}; the plant must "
+                              "have the same joints")
+    return other
+
+
 class _Arm:
     """The plant simulate drives over one control period: the torque arm, the kinematic
     velocity arm, or the velocity arm behind its inner loop (see the module docstring)."""
 
     def __init__(self, robot: RobotModel, output: str, options: PlantOptions, q0: np.ndarray):
         n = int(robot.n)
+        self.robot = plant_robot(robot, options)
         self.torque = output == "torque"
         self.kinematic = not self.torque and options.velocity_loop == "ideal"
         self.dt = 1.0 / options.rate
-        self.plant = TorquePlant(robot, options.payload, options.model_scale(), options.viscous_error,
+        self.plant = TorquePlant(self.robot, options.payload, options.model_scale(), options.viscous_error,
                                  options.coulomb_error)
-        effort = _limit(robot.effort_limit, n)
+        effort = _limit(self.robot.effort_limit, n)
         clip = options.torque_limits and bool(np.any(np.isfinite(effort)))
         self.loop = None if self.torque or self.kinematic else VelocityLoop(robot, q0, options.velocity_bandwidth,
                                                                            effort if clip else None)
@@ -401,12 +423,13 @@ def simulate(robot: RobotModel, controller: Controller, reference: ReferenceSour
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
             raise SimulationError(f"{type(controller).__name__} on {robot.name}: "
                                   f"the state became non-finite at t = {t + arm.dt:.4f} s")
-    return _result(robot, controller, options, log, k + 1, saturated, diverged_at)
+    return _result(arm.robot, controller, options, log, k + 1, saturated, diverged_at)
 
 
 def _result(robot: RobotModel, controller: Controller, options: PlantOptions, log: _Log, last: int,
             saturated: int, diverged_at: float | None) -> SimulationResult:
-    """The SimulationResult of the first ``last`` ticks, with the true tip pose and twist."""
+    """The SimulationResult of the first ``last`` ticks, with the true tip pose and twist (of
+    ``robot``, the plant's model)."""
     q_log, qd_log = log.q[:last], log.qd[:last]
     pose = np.array([robot.fk(x) for x in q_log])
     twist = np.array([robot.J(x) @ v for x, v in zip(q_log, qd_log)])

@@ -47,6 +47,26 @@ def test_model_error_equals_a_robot_with_scaled_inertia(planar2, models, tmp_pat
         np.testing.assert_allclose(plant.accel(q, qd, tau), heavy.forward_dynamics(q, qd, tau), rtol=1e-10, atol=1e-10)
 
 
+def test_a_plant_model_from_a_second_description(planar2, models, tmp_path):
+    """--plant-model FILE: the plant integrates another generated model. With the scaled
+    description it is the same closed loop as the model error that draws that scale."""
+    from controllers import ComputedTorque
+
+    options = PlantOptions(rate=200.0, model_error=0.2, seed=4)
+    path = _scaled_planar2(tmp_path, options.model_scale())
+    models(path)
+    q0 = np.array([-0.4, 1.6])
+    hold = ConstantReference(Reference(joint=JointSample(q0 + 0.1, np.zeros(2), np.zeros(2))), 0.5)
+    ctrl = ComputedTorque(planar2, Kp=100.0, Kv=20.0)
+    by_error = simulate(planar2, ctrl, hold, q0, options=options)
+    by_model = simulate(planar2, ctrl, hold, q0, options=PlantOptions(rate=200.0, plant_model=str(path)))
+    np.testing.assert_allclose(by_model.q, by_error.q, atol=1e-10)
+    assert np.abs(by_model.q[-1] - (q0 + 0.1)).max() > 1e-3      # the mismatch is felt
+    assert f"plant model {path}" in by_model.options.describe("torque")
+    with pytest.raises(SimulationError, match="same joints"):
+        simulate(planar2, ctrl, hold, q0, options=PlantOptions(plant_model="puma560"))
+
+
 def test_extra_friction_is_the_generated_dynamics_under_the_friction_torque(planar2):
     plant = TorquePlant(planar2, extra_viscous=0.7, extra_coulomb=0.3)
     rng = np.random.default_rng(1)
