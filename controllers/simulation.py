@@ -125,7 +125,7 @@ class PlantOptions:
         if self.plant_model is not None:
             parts.append(f"plant model {self.plant_model}")
         parts.append(f"model error {self.model_error:g} (x{self.model_scale():.3f})" if self.model_error
-                     else ("same parameters" if self.plant_model is None else ""))
+                     else ("exact model" if self.plant_model is None else ""))
         if self.viscous_error or self.coulomb_error:
             parts.append(f"extra friction {self.viscous_error:g} N m s/rad, {self.coulomb_error:g} N m")
         if self.command_delay or self.measurement_delay:
