@@ -1,4 +1,4 @@
-"""Workspace (Cartesian) velocity control on SE(3) (seed 001 section C, seed 002 section C)."""
+"""Workspace (Cartesian) velocity control on SE(3) (Murray, Li & Sastry 1994, chapter 4 and 5)."""
 
 from __future__ import annotations
 
@@ -8,22 +8,24 @@ import numpy as np
 
 from .base import Controller, ControllerError, Reference, RobotModel, compact_gain, default_task_rows, gain_matrix, gain_times, model_evaluator
 from .linalg import damped_gram_inverse
-from .se3 import error_twist
+from .se3 import adjoint, body_to_tip_world, error_twist, se3_inverse, se3_log, spatial_to_tip_world
 
-__all__ = ["WorkspaceVelocity"]
+__all__ = ["WorkspaceVelocity", "FRAMES"]
+
+FRAMES = ("tip", "spatial", "body")
 
 
 class WorkspaceVelocity(Controller):
     """qd_cmd = J^+ (V_d + Kp xi): the MLS workspace law, written for the generated Jacobian.
 
-    MLS (and seed 001) take g_td = g_st^-1 g_sd, xi^b = log(g_td)^vee (a body twist, tip
+    MLS take g_td = g_st^-1 g_sd, xi^b = log(g_td)^vee (a body twist, tip
     axes), map it with Ad_{g_st} to the spatial twist xi^s and use the spatial Jacobian.
     ``robot.J`` is not spatial: it maps qd to [pdot; w], the tip origin's velocity in base
     axes. So the error twist is put in that form directly, xi = blockdiag(R, R) xi^b (which
     is Ad_{g_st} xi^b moved from the base origin to the tip origin, see
     :func:`controllers.se3.spatial_to_tip_world`), and the feed-forward desired twist is
     moved from the desired tip origin p_d to the current one, V_d = [pdot_d + w_d x (p - p_d); w_d]
-    (the same rigid motion as MLS's V_d^s, and as seed 002's Ad_{g_td} V_d^b).
+    (the same rigid motion as MLS's V_d^s, and as the body-frame form Ad_{g_td} V_d^b).
     Kp = diag(Kx, Ky, Kz, Kwx, Kwy, Kwz) [1/s] then acts along base axes at the tip: a pure
     orientation error commands no tip translation, whatever the gains.
 
@@ -31,7 +33,12 @@ class WorkspaceVelocity(Controller):
     one, fed back with +Kp. ``rows`` as for ResolvedAcceleration; J^+ is the damped
     pseudo-inverse. Redundant arms may pull towards a posture q_rest in the null space
     with ``posture_gain`` [1/s] (default 0: the minimum-norm joint velocity).
-    Output: joint velocities [rad/s].
+
+    ``frame`` chooses the coordinates the gain multiplies (all three agree for a scalar Kp):
+    "tip" (default, above), "spatial" (MLS's U^s = V_d^s + Kp xi^s with xi^s = Ad_g xi^b,
+    whose linear part is the velocity of the body point at the base origin) or "body"
+    (Kp xi^b in tip axes). The feed-forward twist is the same rigid motion in every frame.
+    "spatial" and "body" need all six rows. Output: joint velocities [rad/s].
     """
 
     output = "velocity"
@@ -39,11 +46,18 @@ class WorkspaceVelocity(Controller):
 
     def __init__(self, robot: RobotModel, Kp: float | Sequence[float] | np.ndarray,
                  rows: Sequence[int] | None = None, posture_gain: float = 0.0,
-                 q_rest: Sequence[float] | None = None, epsilon: float = 0.05, max_damping: float = 0.05):
+                 q_rest: Sequence[float] | None = None, epsilon: float = 0.05, max_damping: float = 0.05,
+                 frame: str = "tip"):
         super().__init__(robot)
         self.rows = tuple(default_task_rows(robot) if rows is None else rows)
         if not self.rows or len(set(self.rows)) != len(self.rows) or any(r not in range(6) for r in self.rows):
             raise ControllerError(f"rows: expected distinct indices in 0..5, got {self.rows}")
+        if frame not in FRAMES:
+            raise ControllerError(f"frame: expected one of {', '.join(FRAMES)}, got {frame!r}")
+        if frame != "tip" and self.rows != (0, 1, 2, 3, 4, 5):
+            raise ControllerError(f"frame {frame!r} needs all six task rows (the arm controls rows {self.rows}); "
+                                  "use frame='tip'")
+        self.frame = frame
         self.Kp = gain_matrix(Kp, len(self.rows), "Kp")
         self._kp = compact_gain(self.Kp)
         if not posture_gain >= 0.0:
@@ -84,9 +98,16 @@ class WorkspaceVelocity(Controller):
         U[0] += w[1] * r[2] - w[2] * r[1]
         U[1] += w[2] * r[0] - w[0] * r[2]
         U[2] += w[0] * r[1] - w[1] * r[0]
-        if not self._all_rows:
-            J, U, xi = J[self._rows], U[self._rows], xi[self._rows]
-        U += gain_times(self._kp, xi)
+        if self.frame == "tip":
+            if not self._all_rows:
+                J, U, xi = J[self._rows], U[self._rows], xi[self._rows]
+            U += gain_times(self._kp, xi)
+        else:
+            xi_b = se3_log(se3_inverse(g) @ d.pose)
+            if self.frame == "body":
+                U += body_to_tip_world(g, gain_times(self._kp, xi_b))
+            else:
+                U += spatial_to_tip_world(g[:3, 3], gain_times(self._kp, adjoint(g) @ xi_b))
         W = damped_gram_inverse(J, self.epsilon, self.max_damping)
         if self.posture_gain > 0.0:
             z = self.posture_gain * (self.q_rest - q)

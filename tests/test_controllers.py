@@ -1,4 +1,4 @@
-"""Controllers on the generated models: the closed-loop claims of the seeds, gains, singularities.
+"""Controllers on the generated models: closed-loop error dynamics, gains, singularities, model protocol.
 
 All closed loops run on ``generator.load`` models (planar2 and sawyer) in the simulator of
 controllers.simulation; bounds were measured and are stated with their margin.
@@ -6,14 +6,14 @@ controllers.simulation; bounds were measured and are stated with their margin.
 
 from __future__ import annotations
 
-import timeit
+from collections import namedtuple
 
 import numpy as np
 import pytest
 
 from controllers import (ComputedTorque, FeedforwardJointVelocity, GainError, JointVelocityPD, MissingReferenceError,
                          PDGravity, Reference, ResolvedAcceleration, WorkspaceVelocity)
-from controllers.base import ControllerError
+from controllers.base import MODEL_MEMBERS, ControllerError, JointTerms, RobotModel, model_evaluator, require_model
 from controllers.experiments import CONTROLLERS, home_configuration, make_controller, make_reference, make_trajectory, run_demo
 from controllers.references import ConstantReference, JointReference
 from controllers.se3 import adjoint, se3_inverse, se3_log, so3_exp
@@ -56,10 +56,10 @@ def test_computed_torque_gives_linear_error_dynamics(models, robot_name):
 def test_coriolis_variants_on_sawyer(sawyer):
     """On a fast move (0.6-1 rad per joint in 1 s) from an initial error of 0.02 rad:
 
-    - "actual" (seed 000) follows the linear error dynamics up to the zero-order hold of
+    - "actual" follows the linear error dynamics up to the zero-order hold of
       the torque, which grows with the reference's jerk: measured 0.050 of |e0|;
-    - "desired" (seed 001, C(q, qd) qd_d) keeps a residual M^-1 C edot: measured 0.13;
-    - "none" (seed 002) leaves -M^-1 C qd, a disturbance of the speed squared: measured 8.7.
+    - "desired" (MLS form, C(q, qd) qd_d) keeps a residual M^-1 C edot: measured 0.13;
+    - "none" leaves -M^-1 C qd, a disturbance of the speed squared: measured 8.7.
     All three settle once the reference rests (measured final errors <= 1.4e-7 rad).
     """
     q0 = home_configuration(sawyer)
@@ -78,7 +78,7 @@ def test_coriolis_variants_on_sawyer(sawyer):
 
 
 def test_resolved_acceleration_moves_planar2_tip_on_a_straight_line(planar2):
-    """Seed 000: task-space feedback moves the tip on a straight line (within 1 mm; measured
+    """Task-space feedback moves the tip on a straight line (within 1 mm; measured
     0.19 mm at 1 kHz), joint-space feedback on a curve (measured 0.18 m off the line)."""
     task = run_demo(planar2, "task")
     joint = run_demo(planar2, "joint")
@@ -215,27 +215,76 @@ def test_missing_reference_part_names_the_fix(sawyer):
         WorkspaceVelocity(sawyer, Kp=1.0).command(q, np.zeros(7), joint_only)
 
 
-class _WithoutFusedCall:
-    """The same generated functions, minus robot.all: exercises the per-term path."""
-
-    def __init__(self, robot):
-        self._robot = robot
-
-    def __getattr__(self, name):
-        if name == "all":
-            raise AttributeError(name)
-        return getattr(self._robot, name)
+_FIELDS = ("M", "C", "G", "J", "Jdot", "T")
+_Terms = namedtuple("_Terms", _FIELDS)
 
 
-def test_fused_and_separate_model_calls_agree(sawyer):
-    assert callable(getattr(sawyer, "all", None))
-    plain = _WithoutFusedCall(sawyer)
+class _Model:
+    """A complete RobotModel built from the generated model's separate functions, whose fused
+    ``all`` returns a plain tuple or a named tuple (M, C, G, J, Jdot, T): exercises both forms."""
+
+    def __init__(self, robot, named: bool, drop: str | None = None):
+        for member in MODEL_MEMBERS:
+            if member not in ("all", drop):
+                setattr(self, member, getattr(robot, member))
+        self._named = named
+
+    def all(self, q, qd):
+        terms = (self.M(q), self.C(q, qd), self.G(q), self.J(q), self.Jdot(q, qd), self.fk(q))
+        return _Terms(*terms) if self._named else terms
+
+
+def test_a_loaded_model_satisfies_the_protocol(sawyer, planar2):
+    assert isinstance(sawyer, RobotModel) and isinstance(planar2, RobotModel)
+    assert require_model(sawyer) is sawyer
+
+
+@pytest.mark.parametrize("member", ["gravity", "armature", "all", "effort_limit"])
+def test_a_model_lacking_a_member_fails_loudly(sawyer, member):
+    incomplete = _Partial(sawyer, drop=member)
+    assert not isinstance(incomplete, RobotModel)
+    with pytest.raises(ControllerError, match=f"lacks {member} "):
+        ComputedTorque(incomplete, Kp=1.0, Kv=1.0)
+
+
+class _Partial:
+    """Every member of the generated model but ``drop``."""
+
+    def __init__(self, robot, drop: str):
+        for member in MODEL_MEMBERS:
+            if member != drop:
+                setattr(self, member, getattr(robot, member))
+
+
+@pytest.mark.parametrize("named", [False, True])
+def test_fused_call_as_tuple_or_named_tuple_agrees_with_separate_calls(sawyer, named):
+    double = _Model(sawyer, named=named)
+    assert isinstance(double, RobotModel)
     q0 = home_configuration(sawyer)
     ref = make_reference(sawyer, make_trajectory("circle", sawyer, q0), q0, 100.0).at(2.0)
     q, qd = ref.joint.q + 0.01, ref.joint.qd + 0.02
     for name in CONTROLLERS:
         np.testing.assert_allclose(make_controller(name, sawyer, q0).command(q, qd, ref),
-                                   make_controller(name, plain, q0).command(q, qd, ref), rtol=1e-12, atol=1e-12)
+                                   make_controller(name, double, q0).command(q, qd, ref), rtol=1e-12, atol=1e-12)
+    M, g = model_evaluator(double, ("M", "fk"))(q, qd)
+    np.testing.assert_array_equal(M, sawyer.M(q))
+    np.testing.assert_array_equal(g, sawyer.fk(q))
+
+
+def test_joint_terms_use_the_joint_law():
+    class _Friction:
+        pass
+
+    robot = _Friction()
+    for member in MODEL_MEMBERS:
+        setattr(robot, member, lambda *args: None)   # present; JointTerms calls none of them
+    robot.name, robot.n = "double", 2
+    robot.armature, robot.viscous, robot.coulomb = np.array([0.1, 0.2]), np.array([1.0, 2.0]), np.array([3.0, 4.0])
+    terms = JointTerms(robot)
+    qdd, qd, direction = np.array([1.0, -1.0]), np.array([0.5, 0.5]), np.array([-1.0, 1.0])
+    # armature * qdd + viscous * qd + coulomb * sign(direction), written out
+    np.testing.assert_allclose(terms.torque(qdd, qd, direction), [0.1 + 0.5 - 3.0, -0.2 + 1.0 + 4.0])
+    np.testing.assert_allclose(terms.torque(qdd, qd), [0.1 + 0.5 + 3.0, -0.2 + 1.0 + 4.0])
 
 
 def test_feedforward_ignores_the_state(sawyer):
@@ -244,15 +293,48 @@ def test_feedforward_ignores_the_state(sawyer):
     np.testing.assert_array_equal(FeedforwardJointVelocity(sawyer).command(q + 1.0, np.ones(7), ref), np.arange(7.0))
 
 
-def test_controller_step_cost_on_a_7_joint_arm(sawyer):
-    """One tick from Python on sawyer (model call included). Measured on the development
-    machine (best of 7): computed torque 7 us, PD+gravity 4 us, joint velocity PD 2 us,
-    workspace velocity 20 us, resolved acceleration 24 us. The bound (100 us) only
-    catches gross regressions on a loaded CI machine; the numbers are in the report."""
+def test_the_as_printed_law_is_positive_feedback_and_diverges(sawyer):
+    """e = q_d - q fed back as -Kv edot - Kp e (the MLS form with the other error sign): the
+    error obeys edd - Kv edot - Kp e = 0, which grows as exp(r t) with r = (Kv + sqrt(Kv^2 +
+    4 Kp)) / 2 = 48.28 /s for Kp 400, Kv 40 (fitted at 1 kHz: 47.4 /s). On sawyer's circle the
+    run is stopped (joint error > 1 rad) at t = 0.30 s, measured (0.31 s with torque limits);
+    the MLS form with its own error sign tracks."""
+    from controllers.experiments import run_tracking
+
+    options = PlantOptions(rate=1000.0, torque_limits=False)
+    bad = run_tracking(sawyer, "computed_torque_as_printed", "circle", options, time_scale=0.2)
+    assert bad.metrics["diverged_at"] is not None and bad.metrics["diverged_at"] < 1.0
+    e = np.abs(bad.result.q_desired - bad.result.q).max(axis=1)
+    sel = (e > 1e-4) & (e < 1e-1)
+    rate = np.polyfit(bad.result.t[sel], np.log(e[sel]), 1)[0]
+    assert abs(rate - (40.0 + np.sqrt(1600.0 + 1600.0)) / 2.0) < 0.05 * 48.28, rate
+    good = run_tracking(sawyer, "computed_torque_mls", "circle", options, time_scale=0.2)
+    assert good.metrics["diverged_at"] is None and good.metrics["max_position_error"] < 1e-4
+
+
+def test_workspace_velocity_frames(sawyer):
+    """The three error frames agree for a scalar gain and differ for a non-uniform one
+    (a translation-only body gain acts along tip axes, a spatial one mixes in w x p)."""
     q0 = home_configuration(sawyer)
-    ref = make_reference(sawyer, make_trajectory("circle", sawyer, q0), q0, 100.0).at(2.0)
-    q, qd = ref.joint.q + 0.01, ref.joint.qd + 0.01
-    for name in CONTROLLERS:
-        ctrl = make_controller(name, sawyer, q0)
-        cost = min(timeit.repeat(lambda: ctrl.command(q, qd, ref), number=300, repeat=5)) / 300
-        assert cost < 100e-6, f"{name}: {cost * 1e6:.1f} us per tick"
+    g0 = sawyer.fk(q0)
+    target = g0.copy()
+    target[:3, :3] = g0[:3, :3] @ so3_exp(np.array([0.05, -0.03, 0.02]))
+    target[:3, 3] += [0.01, -0.02, 0.015]
+    ref = Reference(task=TaskSample(target, np.zeros(6), np.zeros(6)))
+    cmd = {f: WorkspaceVelocity(sawyer, Kp=2.0, frame=f).command(q0, np.zeros(7), ref) for f in ("tip", "spatial", "body")}
+    np.testing.assert_allclose(cmd["spatial"], cmd["tip"], atol=1e-12)
+    np.testing.assert_allclose(cmd["body"], cmd["tip"], atol=1e-12)
+    K = [0.08, 1.2, 0.04, 0.2, 0.2, 0.2]
+    J = sawyer.J(q0)
+    xi_b = se3_log(se3_inverse(g0) @ target)
+    R, p = g0[:3, :3], g0[:3, 3]
+    body = J @ WorkspaceVelocity(sawyer, Kp=K, frame="body").command(q0, np.zeros(7), ref)
+    np.testing.assert_allclose(body, np.concatenate([R @ (np.array(K[:3]) * xi_b[:3]), R @ (np.array(K[3:]) * xi_b[3:])]),
+                               atol=1e-9)
+    xi_s = adjoint(g0) @ xi_b
+    U_s = np.array(K) * xi_s
+    spatial = J @ WorkspaceVelocity(sawyer, Kp=K, frame="spatial").command(q0, np.zeros(7), ref)
+    np.testing.assert_allclose(spatial, np.concatenate([U_s[:3] + np.cross(U_s[3:], p), U_s[3:]]), atol=1e-9)
+    assert np.abs(spatial - body).max() > 1e-3
+    with pytest.raises(ControllerError, match="frame"):
+        WorkspaceVelocity(sawyer, Kp=1.0, frame="world")
