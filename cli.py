@@ -40,6 +40,12 @@ def _robot_args(p: argparse.ArgumentParser, out_help: str) -> None:
     p.add_argument("--base", metavar="LINK", help="base link of a URDF chain")
     p.add_argument("--tip", metavar="LINK", help="tip link of a URDF chain")
     p.add_argument("--out", metavar="DIR", help=out_help)
+    p.add_argument("--xacro", action="store_true",
+                   help="expand the file with xacro (also implied by a .xacro suffix); xacro "
+                        "evaluates the file's own expressions, so use it only on files you trust")
+    p.add_argument("--package-path", metavar="NAME=DIR", action="append", default=[],
+                   help="folder of package NAME for a xacro file's $(find NAME) / package://NAME "
+                        "(repeatable)")
     p.add_argument("--inertia-check", choices=("strict", "semidefinite"), default=None,
                    help="inertia validation: strict (default; triangle inequality) or "
                         "semidefinite (only moments >= 0); wins over a YAML's inertia_check key")
@@ -141,6 +147,16 @@ def _print_urdf(urdf: Path) -> None:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
+    if args.urdf:
+        from pathlib import Path
+
+        from generator import read
+        from generator.urdf_writer import write_urdf
+        chain = read(args.robot, args.base, args.tip)
+        path = write_urdf(chain, Path(args.out) / f"{chain.name}.urdf")
+        print(f"{chain.name}: wrote {path} (the chain with the same kinematics and dynamics; "
+              "gravity and armature are not URDF fields, see docs/formats.md)")
+        return 0
     from generator.export import export
     result = export(args.robot, args.out, base=args.base, tip=args.tip, build_out=args.build_out)
     print(f"{result.robot}: wrote {len(result.files)} files to {result.folder}")
@@ -190,6 +206,9 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--base", metavar="LINK", help="base link of a URDF chain")
     e.add_argument("--tip", metavar="LINK", help="tip link of a URDF chain")
     e.add_argument("--build-out", metavar="DIR", help=builds)
+    e.add_argument("--urdf", action="store_true",
+                   help="write the chain as OUT/<robot>.urdf instead (DH robots too), for "
+                        "Pinocchio, MuJoCo or RViz")
     e.set_defaults(func=cmd_export)
     ls = sub.add_parser("list", help="list the robots in robots/, or the links and chains of one file",
                         description="Without an argument: the robots in robots/. With a robot or "
@@ -217,13 +236,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     from generator.errors import GeneratorError
     args = parser().parse_args(argv)
-    from generator.robots import inertia_check_default
+    from generator.robots import inertia_check_default, source_options
+    from generator.xacro_input import parse_package_path
     log = logging.getLogger("robot_dyngen")
     handler, level = _Stderr(), log.level
     log.addHandler(handler)
     log.setLevel(logging.INFO)
     try:
-        with inertia_check_default(getattr(args, "inertia_check", None)):
+        packages = dict(parse_package_path(text) for text in getattr(args, "package_path", []))
+        with inertia_check_default(getattr(args, "inertia_check", None)), \
+                source_options(packages, getattr(args, "xacro", False)):
             return int(args.func(args) or 0)
     except GeneratorError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -21,13 +21,16 @@ __all__ = ["load", "generate", "read", "available", "GeneratorError", "Descripti
 
 
 def read(robot: str | Path, base: str | None = None, tip: str | None = None,
-         inertia_check: str | None = None):
+         inertia_check: str | None = None, package_paths: dict | None = None,
+         xacro: bool = False):
     """The validated chain description of ``robot`` (a name in robots/ or a path).
 
     inertia_check: "strict" or "semidefinite"; wins over a YAML's ``inertia_check:`` key.
+    package_paths, xacro: for xacro files (see robots.read).
     """
     from .robots import read as _read
-    return _read(robot, base, tip, inertia_check=inertia_check)
+    return _read(robot, base, tip, inertia_check=inertia_check, package_paths=package_paths,
+                 xacro=xacro)
 
 
 def available() -> list[str]:
@@ -38,26 +41,31 @@ def available() -> list[str]:
 
 def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
              out: str | Path | None = None, force: bool = False, verbose: bool = False,
-             inertia_check: str | None = None):
+             inertia_check: str | None = None, package_paths: dict | None = None,
+             xacro: bool = False):
     """Generate (or reuse) the build of ``robot``; returns a BuildResult (folder, manifest)."""
     from .build import generate as _generate
     return _generate(robot, base=base, tip=tip, out=out, force=force, verbose=verbose,
-                     inertia_check=inertia_check)
+                     inertia_check=inertia_check, package_paths=package_paths, xacro=xacro)
 
 
 def load(robot: str | Path, base: str | None = None, tip: str | None = None,
-         out: str | Path | None = None, verbose: bool = False, inertia_check: str | None = None):
+         out: str | Path | None = None, verbose: bool = False, inertia_check: str | None = None,
+         package_paths: dict | None = None, xacro: bool = False):
     """Generate or reuse the build of ``robot`` and return its compiled :class:`Model`.
 
-    robot: a name in robots/ (see ``available()``) or a path to a .yaml or .urdf file.
+    robot: a name in robots/ (see ``available()``) or a path to a .yaml, .urdf, .xacro (expanded
+        by xacro: trusted files only) or MJCF .xml file.
     base, tip: URDF link names overriding the description's choice.
     out: the folder that holds builds (default: generated/ in a source checkout, else the
         per-user cache ~/.cache/robot-dyngen; $ROBOTGEN_GENERATED_DIR moves it).
     verbose: print the build's progress to stderr (it always goes to the logger "robot_dyngen").
     inertia_check: "strict" (default) or "semidefinite"; wins over a YAML's key.
+    package_paths: NAME -> folder for a xacro file's $(find NAME) and package://NAME;
+    xacro: expand the file with xacro whatever its suffix.
     """
     from .build import generate as _generate
     from .model import Model
     result = _generate(robot, base=base, tip=tip, out=out, verbose=verbose,
-                       inertia_check=inertia_check)
-    return Model(result.folder)
+                       inertia_check=inertia_check, package_paths=package_paths, xacro=xacro)
+    return Model(result.folder, verbose=verbose)

@@ -175,19 +175,24 @@ def check_toolchain(root: Path) -> None:
 
 
 def request_of(robot: str | Path, base: str | None, tip: str | None,
-               inertia_check: str | None = None) -> dict[str, Any]:
+               inertia_check: str | None = None, package_paths: dict | None = None,
+               xacro: bool = False) -> dict[str, Any]:
     """The build request as recorded in the manifest (what `regenerate with` prints)."""
-    return {"robot": str(robot), "base": base, "tip": tip, "inertia_check": inertia_check}
+    return {"robot": str(robot), "base": base, "tip": tip, "inertia_check": inertia_check,
+            "package_paths": {str(k): str(Path(v).resolve()) for k, v in (package_paths or {}).items()},
+            "xacro": bool(xacro)}
 
 
 def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
              out: str | Path | None = None, force: bool = False, verbose: bool = False,
              progress: Callable[[str], Any] | None = None,
-             inertia_check: str | None = None) -> BuildResult:
+             inertia_check: str | None = None, package_paths: dict | None = None,
+             xacro: bool = False) -> BuildResult:
     """Generate (or reuse) the build of ``robot`` in ``out``/<robot> (default generated/)."""
     t0 = time.perf_counter()
+    package_paths, xacro = robots.effective_source_options(package_paths, xacro)
     chain = robots.read(robot, base, tip, check_dynamics=False,   # checked below if we build
-                        inertia_check=inertia_check)
+                        inertia_check=inertia_check, package_paths=package_paths, xacro=xacro)
     say = progress or Progress(chain.name, verbose)
     root = Path(out) if out is not None else generated_dir()
     target = root / folder_name(chain, base, tip)
@@ -207,7 +212,8 @@ def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
         for path in remove_stale_folders(root, target.name):
             say(f"removed {path.name}, left by an interrupted build")
         keep = existing is not None and existing.description_hash == key["description_hash"]
-        _build(chain, target, key, request_of(robot, base, tip, inertia_check), keep, say, t0)
+        _build(chain, target, key, request_of(robot, base, tip, inertia_check, package_paths, xacro),
+               keep, say, t0)
         return BuildResult(chain, target, False, manifest_mod.load(target))
 
 
@@ -260,7 +266,9 @@ def generate_group(core: Path, group: str, manifest: Manifest, verbose: bool = F
     """
     request = manifest.request or {}
     chain = robots.read(manifest.source, request.get("base"), request.get("tip"),
-                        check_dynamics=False, inertia_check=request.get("inertia_check"))
+                        check_dynamics=False, inertia_check=request.get("inertia_check"),
+                        package_paths=request.get("package_paths"),
+                        xacro=bool(request.get("xacro")))
     say = Progress(chain.name, verbose)
     target = core / group
     key = build_key(chain, group)

@@ -171,5 +171,9 @@ def command_for(req: dict[str, Any]) -> str:
     for flag in ("base", "tip", "inertia_check"):
         if req.get(flag):
             words += [f"--{flag.replace('_', '-')}", str(req[flag])]
+    for name, folder in (req.get("package_paths") or {}).items():
+        words += ["--package-path", f"{name}={folder}"]
+    if req.get("xacro"):
+        words.append("--xacro")
     words.append("--force")
     return " ".join(shlex.quote(w) for w in words)

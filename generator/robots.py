@@ -8,7 +8,7 @@ import os
 import re
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Iterator, Mapping
 
 import yaml
 
@@ -19,7 +19,7 @@ from .errors import DescriptionError, UnknownRobotError
 from .urdf import chain_from_urdf, joint_extras, parse_urdf
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
-SUFFIXES = (".yaml", ".yml", ".urdf")
+SUFFIXES = (".yaml", ".yml", ".urdf", ".xacro", ".xml")
 # The inertia check mode chosen on the command line for the duration of one command (read by
 # `read` when no explicit inertia_check= is given); see inertia_check_default.
 _INERTIA_CHECK: contextvars.ContextVar[str | None] = contextvars.ContextVar("inertia_check",
@@ -35,6 +35,32 @@ def inertia_check_default(mode: str | None) -> Iterator[None]:
         yield
     finally:
         _INERTIA_CHECK.reset(token)
+
+
+# Options for other formats chosen on the command line (--package-path, --xacro) for one command.
+_SOURCE_OPTIONS: contextvars.ContextVar[tuple[dict[str, str], bool]] = contextvars.ContextVar(
+    "source_options", default=({}, False))
+
+
+@contextmanager
+def source_options(package_paths: Mapping[str, str | Path] | None, xacro: bool) -> Iterator[None]:
+    """Within the block, `read` uses these when its caller passes none (as inertia_check_default)."""
+    token = _SOURCE_OPTIONS.set(({str(k): str(v) for k, v in (package_paths or {}).items()},
+                                 bool(xacro)))
+    try:
+        yield
+    finally:
+        _SOURCE_OPTIONS.reset(token)
+
+
+def effective_source_options(package_paths: Mapping[str, str | Path] | None,
+                             xacro: bool) -> tuple[dict[str, str], bool]:
+    """The package paths and xacro flag a read uses: the caller's, else the command line's."""
+    default_paths, default_xacro = _SOURCE_OPTIONS.get()
+    paths = default_paths if package_paths is None else {str(k): str(v) for k, v in package_paths.items()}
+    return paths, bool(xacro or default_xacro)
+
+
 URDF_TOP_KEYS = ("name", "urdf", "base", "tip", "gravity", "joints", "source", "licence",
                  "license", "notes", "inertia_check")
 
@@ -158,7 +184,8 @@ def load_yaml(path: Path) -> dict[str, Any]:
 
 
 def read(robot: str | Path, base: str | None = None, tip: str | None = None,
-         check_dynamics: bool = True, inertia_check: str | None = None) -> Chain:
+         check_dynamics: bool = True, inertia_check: str | None = None,
+         package_paths: Mapping[str, str | Path] | None = None, xacro: bool = False) -> Chain:
     """Read and validate the description of ``robot`` (a name in robots/ or a path).
 
     base, tip: URDF link names that override the file's choice. inertia_check: "strict" or
@@ -167,14 +194,36 @@ def read(robot: str | Path, base: str | None = None, tip: str | None = None,
     Besides the per-field checks, M(q) and G(q) must be finite and M non-singular (every joint
     moves some mass or inertia); the build runs that check only when it (re)builds
     (check_dynamics=False here).
+
+    Other formats: a ``.xacro`` file (or any file with ``xacro=True``) is expanded by the xacro
+    package, which evaluates the file's own expressions: use it only on files you trust;
+    ``package_paths`` maps package names to folders for ``$(find NAME)`` and ``package://NAME``.
+    An ``.xml`` file is read as MJCF through the mujoco package (bodies as links).
     """
     if inertia_check is None:
         inertia_check = _INERTIA_CHECK.get()
-    chain = _read(robot, base, tip, inertia_check)
+    package_paths, xacro = effective_source_options(package_paths, xacro)
+    chain = _read(robot, base, tip, inertia_check, package_paths, xacro)
     if check_dynamics:
         from .validate import check_mass_matrix
         check_mass_matrix(chain)
     return chain
+
+
+def _read_other_format(path: Path, base: str | None, tip: str | None, inertia_check: str | None,
+                       package_paths: Mapping[str, str | Path] | None, xacro: bool) -> Chain:
+    """A xacro file (expanded, then read as URDF) or an MJCF file."""
+    stem = path.stem.removesuffix(".urdf")
+    name = check_robot_name(stem, path, "file name", fix=(
+        f"rename the file (e.g. {safe_name_suggestion(stem)}{''.join(path.suffixes)})"))
+    mode = inertia_mode({}, path, inertia_check)
+    if xacro or path.suffix.lower() == ".xacro":
+        from .xacro_input import chain_from_xacro
+        folders = {str(k): Path(v) for k, v in (package_paths or {}).items()}
+        return chain_from_xacro(path, name, base, tip, folders, inertia_check=mode,
+                                inertia_hint=URDF_INERTIA_HINT)
+    from .mjcf import chain_from_mjcf
+    return chain_from_mjcf(path, name, base, tip, inertia_check=mode)
 
 
 def _robot_name(data: dict[str, Any], path: Path) -> str:
@@ -187,10 +236,13 @@ def _robot_name(data: dict[str, Any], path: Path) -> str:
         "and the generated symbols; the file name is then free)"))
 
 
-def _read(robot: str | Path, base: str | None, tip: str | None, inertia_check: str | None) -> Chain:
+def _read(robot: str | Path, base: str | None, tip: str | None, inertia_check: str | None,
+          package_paths: Mapping[str, str | Path] | None = None, xacro: bool = False) -> Chain:
     path = resolve(robot)
     base = _link_name(base, path, "--base")
     tip = _link_name(tip, path, "--tip")
+    if xacro or path.suffix.lower() in (".xacro", ".xml"):
+        return _read_other_format(path, base, tip, inertia_check, package_paths, xacro)
     if path.suffix.lower() == ".urdf":
         name = check_robot_name(path.stem, path, "file name", fix=(
             f"rename the file (e.g. {safe_name_suggestion(path.stem)}.urdf) or describe it with "
