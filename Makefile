@@ -14,7 +14,7 @@ ROBOT  ?= panda
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -e '.[test,mujoco,xacro]'
 	touch $@
 
 setup: $(VENV)/.installed system-packages
