@@ -29,7 +29,7 @@ from typing import Any, Callable, Iterator
 
 from . import manifest as manifest_mod, robots, toolchain
 from .description import Chain
-from .errors import BuildError
+from .errors import BuildError, GeneratorError
 from .manifest import FORMAT_VERSION, Manifest
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
@@ -242,8 +242,59 @@ def _build(chain: Chain, target: Path, key: dict[str, Any], request: dict[str, A
     say(f"casadi: {len(specs)} functions, operations M {ops['M']}, C {ops['C']}, "
         f"G {ops['G']} ({timings['casadi']:.2f} s); compiling next")
     write_build(chain, specs, target, key, timings, len(dyn.program), say, request,
-                keep_documents, data=core_data(chain))
+                keep_documents, data=core_data(chain), inputs=input_hashes(chain, request))
     say(f"done: {target} ({time.perf_counter() - t0:.2f} s in all)")
+
+
+def input_hashes(chain: Chain, request: dict[str, Any]) -> dict[str, str]:
+    """The files a plain YAML or URDF description consists of, with their sha256; empty for the
+    formats whose inputs cannot be listed without expanding them (xacro, MJCF includes)."""
+    source = Path(chain.source)
+    if request.get("xacro") or source.suffix.lower() not in (".yaml", ".yml", ".urdf"):
+        return {}
+    files = [source]
+    if source.suffix.lower() != ".urdf":
+        data = robots.load_yaml(source)
+        if isinstance(data.get("urdf"), str):
+            files.append((source.parent / data["urdf"]).resolve())
+    return {str(f): manifest_mod.file_hash(f) for f in files}
+
+
+def cached_build(robot: str | Path, out: str | Path | None = None,
+                 inertia_check: str | None = None) -> Path | None:
+    """The folder of an up-to-date build of ``robot`` found without parsing its description
+    (the fast path of a cached ``generator.load``), or None to take the full path.
+
+    It applies to a robot name or a .yaml/.urdf path without base/tip overrides, whose build
+    folder is named after the file: the manifest's description files must have the same
+    content hashes, and generator, tools, request and artifacts must match.
+    """
+    try:
+        path = robots.resolve(robot)
+    except GeneratorError:
+        return None
+    if path.suffix.lower() not in (".yaml", ".yml", ".urdf"):
+        return None
+    folder = (Path(out) if out is not None else generated_dir()) / path.stem
+    manifest = manifest_mod.read(folder)
+    if manifest is None or str(path) not in manifest.inputs:
+        return None
+    req = manifest.request
+    if (req.get("base") or req.get("tip") or req.get("xacro") or req.get("package_paths")
+            or req.get("inertia_check") != inertia_check):
+        return None
+    if {k: v for k, v in manifest.key().items() if k != "description_hash"} != {
+            "format_version": FORMAT_VERSION, "generator_hash": generator_hash(),
+            "tools": toolchain.tool_versions(), "group": "core"}:
+        return None
+    try:
+        if any(manifest_mod.file_hash(Path(f)) != h for f, h in manifest.inputs.items()):
+            return None
+    except OSError:
+        return None
+    if not all((folder / name).is_file() for name in manifest.artifacts):
+        return None
+    return folder
 
 
 def core_data(chain: Chain) -> dict[str, Any]:

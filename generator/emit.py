@@ -121,7 +121,7 @@ def limits(chain: Chain) -> dict[str, list[float | None]]:
 def make_manifest(chain: Chain, specs: dict[str, FunctionSpec], key: dict[str, Any],
                   request: dict[str, Any], timings: dict[str, float], derivation_size: int,
                   extension: dict[str, str] | None, artifacts: dict[str, str], prefix: str,
-                  data: dict[str, Any]) -> Manifest:
+                  data: dict[str, Any], inputs: dict[str, str]) -> Manifest:
     return Manifest(
         description_hash=key["description_hash"], generator_hash=key["generator_hash"],
         tools=key["tools"], robot=prefix, kind=chain.kind, source=str(chain.source),
@@ -134,7 +134,7 @@ def make_manifest(chain: Chain, specs: dict[str, FunctionSpec], key: dict[str, A
                    for name, s in specs.items()},
         artifacts=artifacts, python_extension=extension, derivation_assignments=derivation_size,
         timings_s={k: round(v, 3) for k, v in timings.items()}, info=dict(chain.info),
-        toolchain=toolchain.toolchain_record(), group=key["group"], data=data,
+        toolchain=toolchain.toolchain_record(), group=key["group"], data=data, inputs=inputs,
         format_version=key["format_version"])
 
 
@@ -142,11 +142,13 @@ def write_build(chain: Chain, specs: dict[str, FunctionSpec], target: Path, key:
                 timings: dict[str, float], derivation_size: int,
                 progress: Callable[[str], Any] | None = None,
                 request: dict[str, Any] | None = None, keep_documents: bool = False,
-                prefix: str | None = None, data: dict[str, Any] | None = None) -> Path:
+                prefix: str | None = None, data: dict[str, Any] | None = None,
+                inputs: dict[str, str] | None = None) -> Path:
     """Write every artifact into a temporary folder, then move it to ``target`` atomically.
 
     prefix: the C symbol and file prefix (default the robot's name; <robot>_<group> for an
-    on-demand group). data: numbers recorded in the manifest (Manifest.data).
+    on-demand group). data: numbers recorded in the manifest (Manifest.data). inputs: the
+    description files and their hashes (a cached load compares them without parsing).
     """
     say = progress or (lambda msg: None)
     request = request or {"robot": chain.name}
@@ -192,7 +194,8 @@ def write_build(chain: Chain, specs: dict[str, FunctionSpec], target: Path, key:
         built = f"lib{robot}.so" + (f" and {extension['file']}" if extension else "")
         say(f"compile: {built} with {' '.join(toolchain.cflags())} ({timings['compile']:.2f} s)")
         manifest = make_manifest(chain, specs, key, request, timings, derivation_size, extension,
-                                 manifest_mod.hash_artifacts(tmp, files), robot, data or {})
+                                 manifest_mod.hash_artifacts(tmp, files), robot, data or {},
+                                 inputs or {})
         (tmp / manifest_mod.FILE_NAME).write_text(manifest.to_json())
         os.chmod(tmp, 0o755)
         _swap_into_place(tmp, target, keep_documents)

@@ -65,6 +65,7 @@ class Manifest:
     info: dict[str, str] = field(default_factory=dict)
     toolchain: dict[str, str] = field(default_factory=dict)   # compiler version, flags used
     group: str = "core"              # the function group (functions.GROUPS) of this folder
+    inputs: dict[str, str] = field(default_factory=dict)     # description files -> sha256
     data: dict[str, Any] = field(default_factory=dict)       # numbers of the group (parameters...)
     format_version: int = FORMAT_VERSION
 

@@ -14,7 +14,6 @@ import subprocess
 import sys
 import sysconfig
 from functools import lru_cache
-from importlib import metadata
 from pathlib import Path
 
 from .errors import BuildError
@@ -104,7 +103,20 @@ def python_headers() -> tuple[list[str], str | None]:
     return [include, numpy_include], None
 
 
+@lru_cache(maxsize=16)
 def _version(dist: str) -> str:
+    """The installed version of distribution ``dist``, from its .dist-info folder name (a
+    directory listing: importlib.metadata costs tens of milliseconds to import)."""
+    prefix = dist.lower().replace("-", "_") + "-"
+    for entry in sys.path:
+        try:
+            names = os.listdir(entry or ".")
+        except OSError:
+            continue
+        for name in names:
+            if name.endswith(".dist-info") and name.lower().startswith(prefix):
+                return name[len(prefix):-len(".dist-info")]
+    from importlib import metadata
     try:
         return metadata.version(dist)
     except metadata.PackageNotFoundError:

@@ -170,3 +170,29 @@ def test_latex_of_a_model_for_notebooks(models):
     assert text.startswith("\\begin{aligned}") and "G_{1}" in text and "m_{2}" in text
     with pytest.raises(generator.GeneratorError, match="M"):
         quantity_latex(models("planar2"), "no_such_quantity")
+
+
+def test_cached_load_parses_nothing_and_notices_a_changed_urdf(tmp_path: Path, monkeypatch):
+    """generator.load of an up-to-date build compares the description files' hashes instead of
+    parsing them; editing the URDF a YAML wrapper names makes it take the full path again."""
+    import generator.robots as robots
+    folder = tmp_path / "desc"
+    (folder / "urdf").mkdir(parents=True)
+    shutil.copy(ROOT / "tests" / "data" / "formats" / "xarm.urdf", folder / "urdf" / "xarm.urdf")
+    wrapper = folder / "arm.yaml"
+    wrapper.write_text("name: arm\nurdf: urdf/xarm.urdf\n")
+    out = tmp_path / "gen"
+    first = generator.load(wrapper, out=out)
+    calls = []
+    real = robots.load_yaml
+    monkeypatch.setattr(robots, "load_yaml", lambda path: calls.append(path) or real(path))
+    again = generator.load(wrapper, out=out)
+    assert calls == [] and again.folder == first.folder
+    urdf = folder / "urdf" / "xarm.urdf"
+    body = urdf.read_text()
+    assert '<mass value="1.0"/>' in body
+    urdf.write_text(body.replace('<mass value="1.0"/>', '<mass value="1.7"/>', 1))
+    changed = generator.load(wrapper, out=out)
+    assert calls, "a changed URDF must be read again"
+    q = np.full(first.n, 0.3)
+    assert not np.allclose(changed.M(q), first.M(q))
