@@ -142,8 +142,12 @@ class CtypesFunction:
         return self._pack([o[:, 0].copy() if vec else np.ascontiguousarray(o)
                            for o, vec in zip(outs, self._vector)])
 
-    def batch(self, *args: Any, **kwargs: Any) -> Any:
-        """Evaluate N states at once: inputs of shape (N, size); outputs (N, rows[, cols])."""
+    def batch(self, *args: Any, out: Any = None, **kwargs: Any) -> Any:
+        """Evaluate N states at once: inputs of shape (N, size); outputs (N, rows[, cols]).
+
+        out: preallocated outputs (an array, or a tuple of arrays for several outputs) that the
+        results are written into and returned (as the extension's batch; here a copy).
+        """
         arrays = [np.ascontiguousarray(real_input(a, f"{self.name}.batch: {nm}"))
                   for a, (nm, _) in zip(self._arguments(args, kwargs, ".batch"), self.inputs)]
         count = arrays[0].shape[0] if arrays[0].ndim == 2 else -1
@@ -157,8 +161,19 @@ class CtypesFunction:
         if status != 0:
             raise RuntimeError(f"{self.name}.batch: the generated function returned status {status}")
         # Each state's matrix is column-major: swap the last two axes to index [k, row, col].
-        return self._pack([o[:, 0, :] if vec else np.ascontiguousarray(o.transpose(0, 2, 1))
-                           for o, vec in zip(outs, self._vector)])
+        results = [o[:, 0, :] if vec else np.ascontiguousarray(o.transpose(0, 2, 1))
+                   for o, vec in zip(outs, self._vector)]
+        if out is not None:
+            targets = list(out) if len(results) > 1 else [out]
+            if len(targets) != len(results) or any(
+                    not isinstance(t, np.ndarray) or t.shape != r.shape or t.dtype != np.float64
+                    for t, r in zip(targets, results)):
+                raise ValueError(f"{self.name}.batch: out must match the outputs' shapes "
+                                 f"{[r.shape for r in results]} (float64)")
+            for t, r in zip(targets, results):
+                t[...] = r
+            results = targets
+        return self._pack(results)
 
     def __repr__(self) -> str:
         return f"<compiled function (ctypes) {self.name}: {self.doc}>"

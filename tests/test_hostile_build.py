@@ -264,3 +264,24 @@ def test_cached_load_imports_no_generator_machinery(models):
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]", proc.stdout
+
+
+@pytest.mark.parametrize("call_path", ["extension", "ctypes"])
+def test_batch_writes_into_preallocated_outputs(models, call_path: str):
+    model = Model(models("planar2").folder, call_path=call_path)
+    rng = np.random.default_rng(11)
+    Q, QD = rng.uniform(-1, 1, (50, 2)), rng.uniform(-1, 1, (50, 2))
+    C = np.empty((50, 2, 2))
+    assert model.C.batch(Q, QD, out=C) is C
+    np.testing.assert_array_equal(C, model.C.batch(Q, QD))
+    outs = tuple(np.empty((50,) + (shape[0],) if vec else (50,) + tuple(shape))
+                 for (_, shape), vec in zip(model.manifest.functions["all"].outputs,
+                                            model.manifest.functions["all"].vector))
+    res = model.all.batch(Q, QD, out=outs)
+    assert all(a is b for a, b in zip(res, outs))
+    np.testing.assert_allclose(res.M, model.M.batch(Q), rtol=1e-12, atol=1e-12)
+    with pytest.raises((ValueError, TypeError)):
+        model.C.batch(Q, QD, out=np.empty((49, 2, 2)))
+    if call_path == "extension":
+        with pytest.raises(ValueError, match="shares memory"):
+            model.G.batch(Q, out=Q)

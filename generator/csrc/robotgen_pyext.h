@@ -60,13 +60,18 @@ typedef struct {
 /* Arguments: positional or by input name, exactly once each.                                 */
 
 static int collect_args(const FunctionInfo* f, const char* what, PyObject* const* args,
-                        Py_ssize_t nargs, PyObject* kwnames, PyObject** given) {
+                        Py_ssize_t nargs, PyObject* kwnames, PyObject** given, PyObject** out) {
     Py_ssize_t nkw = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
     Py_ssize_t i, j;
+    if (out != NULL) *out = NULL;
     if (nargs > f->n_in) goto count_error;
     for (i = 0; i < f->n_in; ++i) given[i] = i < nargs ? args[i] : NULL;
     for (j = 0; j < nkw; ++j) {
         PyObject* key = PyTuple_GET_ITEM(kwnames, j);
+        if (out != NULL && PyUnicode_CompareWithASCIIString(key, "out") == 0) {
+            *out = args[nargs + j];     /* batch(..., out=...): preallocated outputs */
+            continue;
+        }
         for (i = 0; i < f->n_in; ++i)
             if (PyUnicode_CompareWithASCIIString(key, f->in_names[i]) == 0) break;
         if (i == f->n_in) {
@@ -92,7 +97,8 @@ count_error:
             strncat(names, f->in_names[i], sizeof(names) - strlen(names) - 1);
         }
         PyErr_Format(PyExc_TypeError, "%s%s() takes %d argument%s (%s), got %zd", f->name, what,
-                     f->n_in, f->n_in == 1 ? "" : "s", names, nargs + nkw);
+                     f->n_in, f->n_in == 1 ? "" : "s", names,
+                     nargs + nkw - (out != NULL && *out != NULL ? 1 : 0));
     }
     return -1;
 }
@@ -278,7 +284,8 @@ static PyObject* function_vectorcall(PyObject* self, PyObject* const* args, size
     PyObject* result = NULL;
     int i, k, status;
 
-    if (collect_args(f, "", args, PyVectorcall_NARGS(nargsf), kwnames, given) < 0) return NULL;
+    if (collect_args(f, "", args, PyVectorcall_NARGS(nargsf), kwnames, given, NULL) < 0)
+        return NULL;
     for (i = 0; i < f->n_in; ++i) {
         arg[i] = vector_input(f, i, given[i], &owned[i]);
         if (arg[i] == NULL) goto done;
@@ -412,6 +419,56 @@ static int default_batch_threads(void) {
     return (int)n;
 }
 
+/* batch(..., out=...): the caller's arrays (one, or a tuple for several outputs), each float64,
+ * C-contiguous, writeable, of shape (N, rows[, cols]), sharing no memory with the inputs. Reusing
+ * them across calls saves the allocation and the first-touch page faults of fresh outputs. */
+static int given_batch_outputs(const FunctionInfo* f, npy_intp count, PyObject* out,
+                               PyArrayObject** in, PyObject** outs) {
+    int k, i;
+    if (f->n_out > 1 && !(PyTuple_Check(out) && PyTuple_GET_SIZE(out) == f->n_out)) {
+        PyErr_Format(PyExc_TypeError, "%s.batch: out must be a tuple of %d arrays", f->name,
+                     f->n_out);
+        return -1;
+    }
+    for (k = 0; k < f->n_out; ++k) {
+        PyObject* obj = f->n_out > 1 ? PyTuple_GET_ITEM(out, k) : out;
+        PyArrayObject* a = (PyArrayObject*)obj;
+        int nd = f->out_vec[k] ? 2 : 3;
+        char* lo;
+        char* hi;
+        if (!PyArray_Check(obj) || PyArray_TYPE(a) != NPY_DOUBLE || !PyArray_ISCARRAY(a)
+            || PyArray_NDIM(a) != nd || PyArray_DIM(a, 0) != count
+            || PyArray_DIM(a, 1) != f->out_rows[k] || (nd == 3 && PyArray_DIM(a, 2) != f->out_cols[k])) {
+            char expected[96];
+            if (nd == 2)
+                PyOS_snprintf(expected, sizeof(expected), "(%ld, %ld)", (long)count,
+                              (long)f->out_rows[k]);
+            else
+                PyOS_snprintf(expected, sizeof(expected), "(%ld, %ld, %ld)", (long)count,
+                              (long)f->out_rows[k], (long)f->out_cols[k]);
+            PyErr_Format(PyExc_ValueError, "%s.batch: out for %s must be a writeable C-contiguous "
+                         "float64 array of shape %s", f->name, f->out_names[k], expected);
+            while (k-- > 0) Py_CLEAR(outs[k]);
+            return -1;
+        }
+        lo = (char*)PyArray_DATA(a);
+        hi = lo + PyArray_NBYTES(a);
+        for (i = 0; i < f->n_in; ++i) {
+            char* ilo = (char*)PyArray_DATA(in[i]);
+            char* ihi = ilo + PyArray_NBYTES(in[i]);
+            if (lo < ihi && ilo < hi) {
+                PyErr_Format(PyExc_ValueError, "%s.batch: out for %s shares memory with input %s",
+                             f->name, f->out_names[k], f->in_names[i]);
+                while (k-- > 0) Py_CLEAR(outs[k]);
+                return -1;
+            }
+        }
+        Py_INCREF(obj);
+        outs[k] = obj;
+    }
+    return 0;
+}
+
 static PyObject* function_batch(PyObject* self, PyObject* const* args, Py_ssize_t nargs,
                                 PyObject* kwnames) {
     const FunctionInfo* f = ((FunctionObject*)self)->info;
@@ -422,9 +479,10 @@ static PyObject* function_batch(PyObject* self, PyObject* const* args, Py_ssize_
     double* out_data[MAX_OUT];
     npy_intp count = -1;
     PyObject* result = NULL;
+    PyObject* out = NULL;
     int i, k, status = 0;
 
-    if (collect_args(f, ".batch", args, nargs, kwnames, given) < 0) return NULL;
+    if (collect_args(f, ".batch", args, nargs, kwnames, given, &out) < 0) return NULL;
     for (i = 0; i < f->n_in; ++i) {
         in[i] = as_float_array(given[i], f->name, ".batch");
         if (in[i] == NULL) goto done;
@@ -439,7 +497,11 @@ static PyObject* function_batch(PyObject* self, PyObject* const* args, Py_ssize_
         }
         in_data[i] = (const double*)PyArray_DATA(in[i]);
     }
-    if (allocate_batch_outputs(f, count, outs) < 0) goto done;
+    if (out != NULL && out != Py_None) {
+        if (given_batch_outputs(f, count, out, (PyArrayObject**)in, outs) < 0) goto done;
+    } else if (allocate_batch_outputs(f, count, outs) < 0) {
+        goto done;
+    }
     for (k = 0; k < f->n_out; ++k) out_data[k] = (double*)PyArray_DATA((PyArrayObject*)outs[k]);
     Py_BEGIN_ALLOW_THREADS
     status = batch_run(f, in_data, out_data, count);
@@ -549,7 +611,8 @@ static PyGetSetDef function_getset[] = {
 
 static PyMethodDef function_methods[] = {
     {"batch", (PyCFunction)(void (*)(void))function_batch, METH_FASTCALL | METH_KEYWORDS,
-     "batch(inputs...): N states at once; inputs (N, size), outputs (N, rows[, cols])."},
+     "batch(inputs..., out=None): N states at once; inputs (N, size), outputs (N, rows[, cols]); "
+     "out: preallocated outputs (an array, or a tuple of arrays) to write into and return."},
     {NULL, NULL, 0, NULL},
 };
 
