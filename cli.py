@@ -5,7 +5,8 @@
     robot-dyngen latex ROBOT [--symbolic] [--out DIR]
     robot-dyngen export ROBOT --out DIR
     robot-dyngen list [ROBOT | FILE.urdf]
-plus the controller experiments (demo, track, servo, compare) from controllers/commands.py.
+plus the controller experiments (demo, track, servo, compare) from controllers/commands.py
+and the optimal-control examples (mpc, trajopt) from controllers/mpc.py and controllers/trajopt.py.
 ``python cli.py ...`` in a source checkout and ``python -m generator ...`` run the same main.
 ROBOT is a name in robots/ or a path to a .yaml or .urdf description.
 """
@@ -149,6 +150,89 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_mpc(args: argparse.Namespace) -> int:
+    import json
+    import generator
+    from controllers.mpc import MPCOptions, run_mpc
+    from controllers.optimal_plots import plot_mpc
+    robot = generator.load(args.robot, base=args.base, tip=args.tip)
+    options = MPCOptions(horizon=args.horizon, dt=args.dt, provider=args.provider, jit=args.jit,
+                         max_iter=args.max_iter, tol=args.tol)
+    run = run_mpc(robot, steps=args.steps, options=options, radius=args.radius)
+    out = Path(args.out or Path("out") / robot.name / "mpc")
+    files = plot_mpc(run, out)
+    metrics = run.metrics()
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    print(f"{robot.name}: MPC horizon {args.horizon} x {args.dt * 1000:g} ms, {args.steps} steps, "
+          f"provider {run.provider}{' (jit)' if args.jit else ''}")
+    print(f"tip error rms {metrics['rms_tip_error_mm']:.3f} mm, max {metrics['max_tip_error_mm']:.3f} mm; "
+          f"solve median {metrics['solve_time_median_ms']:.1f} ms, max {metrics['solve_time_max_ms']:.1f} ms; "
+          f"met the {args.dt * 1000:g} ms period in {100 * metrics['fraction_met_period']:.0f} % of steps")
+    print(f"wrote {out / 'metrics.json'} and {', '.join(f.name for f in files)}")
+    return 0
+
+
+def cmd_trajopt(args: argparse.Namespace) -> int:
+    import json
+    import generator
+    from controllers.optimal_plots import plot_trajopt
+    from controllers.trajopt import TrajoptOptions, optimise
+    robot = generator.load(args.robot, base=args.base, tip=args.tip)
+    options = TrajoptOptions(mode=args.mode, intervals=args.intervals, duration=args.duration,
+                             provider=args.provider, jit=args.jit)
+    res = optimise(robot, options=options)
+    out = Path(args.out or Path("out") / robot.name / f"trajopt_{args.mode}")
+    files = plot_trajopt(res, out)
+    (out / "metrics.json").write_text(json.dumps(res.metrics(), indent=2) + "\n")
+    print(f"{robot.name}: {args.mode} from {res.q_start.round(3).tolist()} to {res.q_goal.round(3).tolist()}: "
+          f"T = {res.duration:.3f} s, cost {res.cost:.4g}, {res.iterations} IPOPT iterations, "
+          f"{res.solve_time:.2f} s")
+    print(f"torques simulated on the plant: final state error {res.final_error:.2e} "
+          f"(max joint position error {res.final_position_error:.2e})")
+    print(f"wrote {out / 'metrics.json'} and {', '.join(f.name for f in files)}")
+    return 0
+
+
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError("must be a positive finite number")
+    return value
+
+
+def _optimal_control_parsers(sub: argparse._SubParsersAction) -> None:
+    builds = "folder for the output (default out/<robot>/mpc or out/<robot>/trajopt_<mode>)"
+    m = sub.add_parser("mpc", help="track a tip circle with a receding-horizon MPC (CasADi Opti + IPOPT)",
+                       description="Multiple shooting on RK4 of the serialized forward dynamics, torque, "
+                       "velocity and joint limits from the model, warm-started; run in closed loop on the "
+                       "simulated arm. Writes mpc_*.png and metrics.json (tip error [mm], solve time [ms]).")
+    _robot_args(m, builds)
+    m.add_argument("--horizon", type=_positive, default=20, help="horizon steps (default 20)")
+    m.add_argument("--dt", type=_positive_float, default=0.02, help="step and control period [s] (default 0.02)")
+    m.add_argument("--steps", type=_positive, default=100, help="closed-loop steps (default 100)")
+    m.add_argument("--radius", type=_positive_float, default=0.1, help="circle radius [m] (default 0.1)")
+    m.add_argument("--provider", choices=("graph", "compiled"), default="graph",
+                   help="dynamics: graph (CasADi AD on the serialized graph) or compiled (step_rk4 "
+                        "and its Jacobians from the build, where it has them)")
+    m.add_argument("--jit", action="store_true", help="compile the NLP with CasADi's code generator and gcc")
+    m.add_argument("--max-iter", type=_positive, default=100, help="IPOPT max_iter (default 100)")
+    m.add_argument("--tol", type=_positive_float, default=1e-6, help="IPOPT tol (default 1e-6)")
+    m.set_defaults(func=cmd_mpc)
+    t = sub.add_parser("trajopt", help="optimise a rest-to-rest move (min-torque or min-time) and check it",
+                       description="Direct multiple shooting with the same dynamics as mpc; the optimised "
+                       "torques are simulated on the plant and the final state error is reported. Writes "
+                       "trajopt*.png and metrics.json.")
+    _robot_args(t, builds)
+    t.add_argument("--mode", choices=("min-torque", "min-time"), default="min-torque",
+                   help="objective (default min-torque)")
+    t.add_argument("--intervals", type=_positive, default=40, help="shooting intervals (default 40)")
+    t.add_argument("--duration", type=_positive_float, default=1.0,
+                   help="move time [s] (min-torque) or its initial guess (min-time) (default 1)")
+    t.add_argument("--provider", choices=("graph", "compiled"), default="graph", help="as for mpc")
+    t.add_argument("--jit", action="store_true", help="as for mpc")
+    t.set_defaults(func=cmd_trajopt)
+
+
 def parser() -> argparse.ArgumentParser:
     from generator import __version__
     p = argparse.ArgumentParser(prog=PROG, description="Symbolic-to-code robot dynamics generator: "
@@ -199,6 +283,7 @@ def parser() -> argparse.ArgumentParser:
     ls.set_defaults(func=cmd_list)
     from controllers.commands import add_commands   # an error here is a bug: let it show
     add_commands(sub)
+    _optimal_control_parsers(sub)
     return p
 
 
