@@ -11,8 +11,10 @@ Providers (``PROVIDERS``, chosen by name with :func:`provider`):
   its derivatives come from CasADi's symbolic AD on that serialized graph.
 - ``compiled``: ``robot.casadi("step_rk4")`` with its Jacobians from
   ``robot.casadi("step_rk4_jacobians")`` (the derivatives function group), given to CasADi as
-  a custom Jacobian; IPOPT then uses a limited-memory Hessian. Fails with
-  :class:`ProviderUnavailable` on builds without those functions.
+  a custom Jacobian (second derivatives, for IPOPT's exact Hessian, by CasADi's AD of
+  those Jacobians; ``hessian="limited-memory"`` for black-box ones). The NLP is then not
+  expanded into one SX graph, which would inline step_rk4 and bypass its Jacobians.
+  Fails with :class:`ProviderUnavailable` on builds without those functions.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import numpy as np
 
 from .base import ControllerError, RobotModel
 
-__all__ = ["OptimalControlError", "ProviderUnavailable", "DynamicsProvider", "RK4Graph",
+__all__ = ["solve_opti", "OptimalControlError", "ProviderUnavailable", "DynamicsProvider", "RK4Graph",
            "CompiledStep", "PROVIDERS", "provider", "Limits", "rk4_substeps"]
 
 
@@ -43,7 +45,8 @@ class DynamicsProvider(ABC):
     """Supplies the discrete step x+ = F(x, u, dt) of a robot as a CasADi Function."""
 
     name: str
-    exact_hessian: bool  # True: IPOPT may use the exact Hessian (F twice differentiable)
+    exact_hessian: bool = True  # True: IPOPT may use the exact Hessian (F twice differentiable)
+    expandable: bool = True     # True: the NLP may be expanded into one SX graph
 
     def __init__(self, n: int) -> None:
         self.n = n
@@ -75,7 +78,6 @@ class RK4Graph(DynamicsProvider):
     """RK4 (``substeps`` per step) as a CasADi SX graph over the serialized forward dynamics."""
 
     name = "graph"
-    exact_hessian = True
 
     def __init__(self, robot: RobotModel, substeps: int = 1) -> None:
         import casadi as ca
@@ -100,15 +102,17 @@ class CompiledStep(DynamicsProvider):
 
     step_rk4(q, qd, tau, dt) -> (q_next, qd_next); step_rk4_jacobians(q, qd, tau, dt) ->
     (A = d x+/d x (2n x 2n), B = d x+/d tau (2n x n)). CasADi's AD never looks inside
-    step_rk4: the Jacobian it needs is the compiled one. Second derivatives are not
-    provided, so problems using this provider solve with a limited-memory Hessian.
+    step_rk4: the first derivatives it needs are the compiled ones. hessian: "exact" lets
+    CasADi differentiate step_rk4_jacobians for the second derivatives (they must be
+    differentiable CasADi Functions); "limited-memory" needs none (IPOPT's L-BFGS, which
+    converges far more slowly on the tracking problem: hundreds of iterations on planar2).
     """
 
     name = "compiled"
-    exact_hessian = False
+    expandable = False
     needs = ("step_rk4", "step_rk4_jacobians")
 
-    def __init__(self, robot: RobotModel, substeps: int = 1) -> None:
+    def __init__(self, robot: RobotModel, substeps: int = 1, hessian: str = "exact") -> None:
         import casadi as ca
 
         super().__init__(int(robot.n))
@@ -122,6 +126,9 @@ class CompiledStep(DynamicsProvider):
         if substeps != 1:
             raise OptimalControlError("provider 'compiled': substeps must be 1 (the build's step_rk4 "
                                       "is one RK4 step; shorten dt instead)")
+        if hessian not in ("exact", "limited-memory"):
+            raise OptimalControlError(f"hessian: expected 'exact' or 'limited-memory', got {hessian!r}")
+        self.exact_hessian = hessian == "exact"
         step, jac = robot.casadi("step_rk4"), robot.casadi("step_rk4_jacobians")
         n = self.n
         x, u, dt = ca.MX.sym("x", 2 * n), ca.MX.sym("u", n), ca.MX.sym("dt")
@@ -143,6 +150,26 @@ class CompiledStep(DynamicsProvider):
     @property
     def step(self) -> Any:
         return self._step
+
+
+def solve_opti(opti: Any) -> tuple[Any, dict[str, Any], float]:
+    """Solve a CasADi Opti problem without letting CasADi raise.
+
+    Returns (solution or None when IPOPT did not succeed, IPOPT's stats, wall time [s]);
+    callers turn a failure into their own error naming stats["return_status"].
+    """
+    import time
+
+    start = time.perf_counter()
+    try:
+        sol = opti.solve()
+    except RuntimeError:
+        sol = None
+    elapsed = time.perf_counter() - start
+    stats = dict(opti.stats())
+    if not stats.get("success", False):
+        sol = None
+    return sol, stats, elapsed
 
 
 PROVIDERS: dict[str, type[DynamicsProvider]] = {"graph": RK4Graph, "compiled": CompiledStep}

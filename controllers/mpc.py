@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from .base import RobotModel
-from .discrete import DynamicsProvider, Limits, OptimalControlError, provider
+from .discrete import DynamicsProvider, Limits, OptimalControlError, provider, solve_opti
 
 __all__ = ["MPCOptions", "MPCSolution", "MPCSolveError", "TrackingMPC", "ipopt_options"]
 
@@ -156,7 +156,8 @@ class TrackingMPC:
             opti.subject_to(X[:, k + 1] == F(X[:, k], U[:, k], o.dt))
         self._bounds(opti, X, U)
         opti.minimize(cost)
-        plugin, solver = ipopt_options(o.max_iter, o.tol, self.dynamics.exact_hessian, o.expand, o.jit,
+        plugin, solver = ipopt_options(o.max_iter, o.tol, self.dynamics.exact_hessian,
+                                       o.expand and self.dynamics.expandable, o.jit,
                                        o.warm_start_duals)
         opti.solver("ipopt", plugin, solver)
         self._opti, self._X, self._U, self._x0, self._P, self._V = opti, X, U, x0, P, V
@@ -198,12 +199,9 @@ class TrackingMPC:
         opti.set_initial(self._U, guess.U)
         if self.options.warm_start_duals and guess.lam_g.size:
             opti.set_initial(opti.lam_g, guess.lam_g)
-        start = time.perf_counter()
-        sol = opti.solve()      # error_on_fail False: the status is checked below
-        elapsed = time.perf_counter() - start
-        stats = sol.stats()
+        sol, stats, elapsed = solve_opti(opti)
         status = str(stats.get("return_status", "unknown"))
-        if not stats.get("success", False):
+        if sol is None:
             raise MPCSolveError(self._failure(status, x0), status)
         return MPCSolution(np.array(sol.value(self._X)).reshape(2 * n, N + 1),
                            np.array(sol.value(self._U)).reshape(n, N), elapsed,
@@ -296,8 +294,8 @@ def circle_reference(robot: RobotModel, q0: np.ndarray, radius: float, duration:
 
 def run_mpc(robot: RobotModel, steps: int = 100, options: MPCOptions = MPCOptions(), radius: float = 0.1,
             q0: np.ndarray | None = None, limits: Limits | None = None, plant_substeps: int = 4,
-            progress: Any = None) -> MPCRun:
-    """Track a circle of ``radius`` [m] (one lap in steps * dt) on the simulated arm.
+            lap: float | None = None, progress: Any = None) -> MPCRun:
+    """Track a circle of ``radius`` [m] (one lap in ``lap`` [s], default steps * dt) on the simulated arm.
 
     The plant is controllers/simulation.py's TorquePlant (the compiled forward dynamics,
     RK4 with ``plant_substeps`` per tick); each tick solves the MPC from the true state,
@@ -312,7 +310,7 @@ def run_mpc(robot: RobotModel, steps: int = 100, options: MPCOptions = MPCOption
     if q.shape != (n,):
         raise OptimalControlError(f"q0: expected shape ({n},), got {q.shape}")
     mpc = TrackingMPC(robot, options, limits)
-    ref = circle_reference(robot, q, radius, steps * dt)
+    ref = circle_reference(robot, q, radius, steps * dt if lap is None else lap)
     plant = TorquePlant(robot)
     qd = np.zeros(n)
     t = np.arange(steps + 1) * dt

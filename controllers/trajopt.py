@@ -18,14 +18,13 @@ would see, not the optimiser's own residual.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from .base import RobotModel
-from .discrete import Limits, OptimalControlError, provider
+from .discrete import Limits, OptimalControlError, provider, solve_opti
 from .mpc import MPCSolveError, default_start, ipopt_options
 
 __all__ = ["TrajoptOptions", "TrajoptResult", "optimise", "default_goal", "MODES"]
@@ -179,14 +178,11 @@ def optimise(robot: RobotModel, q_start: np.ndarray | None = None, q_goal: np.nd
     s = np.linspace(0.0, 1.0, N + 1)
     opti.set_initial(X[:n, :], qa[:, None] + (qb - qa)[:, None] * s[None, :])
     opti.set_initial(U, np.tile(np.asarray(robot.G(0.5 * (qa + qb)), dtype=float)[:, None], (1, N)))
-    plugin, solver = ipopt_options(o.max_iter, o.tol, dyn.exact_hessian, o.expand, o.jit)
+    plugin, solver = ipopt_options(o.max_iter, o.tol, dyn.exact_hessian, o.expand and dyn.expandable, o.jit)
     opti.solver("ipopt", plugin, solver)
-    start = time.perf_counter()
-    sol = opti.solve()
-    elapsed = time.perf_counter() - start
-    stats = sol.stats()
+    sol, stats, elapsed = solve_opti(opti)
     status = str(stats.get("return_status", "unknown"))
-    if not stats.get("success", False):
+    if sol is None:
         raise MPCSolveError(f"trajopt ({o.mode}) on {getattr(robot, 'name', 'robot')}: IPOPT failed with "
                             f"status {status} (start {qa.round(4).tolist()}, goal {qb.round(4).tolist()}, "
                             f"|tau| <= {L.effort.tolist()} N m, |qd| <= {L.velocity.tolist()} rad/s)", status)
