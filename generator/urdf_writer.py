@@ -8,8 +8,10 @@ the inertia about it in link axes (``rpy`` 0), numbers with 17 significant digit
 
 What URDF cannot hold: armature (written as an XML comment only), and unbounded limits where
 urdfdom requires a number (the position range of a prismatic joint, effort and velocity whenever a
-<limit> is written): those are written as +-UNBOUNDED (1e9). A revolute joint without position
-limits is written as continuous. Gravity is not part of a URDF.
+<limit> is written): a missing position range is written as +-POSITION_UNBOUNDED (1e3 m, the
+largest position limit a description may state, robots/README.md) and missing effort and velocity
+as UNBOUNDED (1e9). A revolute joint without position limits is written as continuous. Gravity
+is not part of a URDF.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
-from .description import Chain, Inertial, Joint
+from .description import POSITION_LIMIT_MAX, Chain, Inertial, Joint
 from .errors import BuildError
 from .transforms import steps_matrix
 
@@ -30,6 +32,7 @@ from .transforms import steps_matrix
 # unbounded prismatic joint [m] (or of the open side of a half-bounded revolute joint), effort
 # [N m or N] and velocity [rad/s or m/s] of a joint without them.
 UNBOUNDED = 1e9
+POSITION_UNBOUNDED = POSITION_LIMIT_MAX    # the readers refuse larger position limits
 
 
 def rpy_from_matrix(R: np.ndarray) -> tuple[float, float, float]:
@@ -113,7 +116,8 @@ def _limit_xml(joint: Joint, urdf_type: str) -> str:
     value = lambda x, sign: _num(x) if math.isfinite(x) else _num(sign * UNBOUNDED)  # noqa: E731
     attrs = []
     if urdf_type != "continuous":
-        attrs += [f'lower="{value(joint.lower, -1)}"', f'upper="{value(joint.upper, 1)}"']
+        pos = lambda x, sign: _num(x) if math.isfinite(x) else _num(sign * POSITION_UNBOUNDED)  # noqa: E731
+        attrs += [f'lower="{pos(joint.lower, -1)}"', f'upper="{pos(joint.upper, 1)}"']
     attrs += [f'effort="{value(joint.effort, 1)}"', f'velocity="{value(joint.velocity, 1)}"']
     return f'    <limit {" ".join(attrs)}/>\n'
 

@@ -46,7 +46,9 @@ def test_text_fields_never_become_code(payload: str, tmp_path: Path, monkeypatch
     """Source and licence strings and the folder of the description reach generated files
     (banners, docstrings, manifest); none of them may run."""
     monkeypatch.chdir(tmp_path)
-    folder = tmp_path / payload.replace("/", "_").replace("\x00", "_")
+    # paths must be printable (robots.resolve refuses control characters); the rest of the
+    # payload stays in the folder name, and all of it in the free-text fields
+    folder = tmp_path / "".join(ch if ch.isprintable() and ch != "/" else "_" for ch in payload)
     folder.mkdir()
     path = folder / "arm.yaml"
     kept = [line for line in PLANAR.replace("name: planar2", "name: arm").splitlines()

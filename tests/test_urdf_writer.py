@@ -11,7 +11,7 @@ import pytest
 import generator.robots
 from conftest import DATA
 from generator.urdf import chain_from_urdf, parse_urdf
-from generator.urdf_writer import UNBOUNDED, rpy_from_matrix, tip_link_name, urdf_text, write_urdf
+from generator.urdf_writer import POSITION_UNBOUNDED, UNBOUNDED, rpy_from_matrix, tip_link_name, urdf_text, write_urdf
 
 pin = pytest.importorskip("pinocchio")
 
@@ -67,8 +67,9 @@ def test_round_trip_same_dynamics(robot, tmp_path):
         for got, want in ((a.effort, b.effort), (a.velocity, b.velocity)):
             assert got == want or (want == np.inf and got == UNBOUNDED)
         for got, want, sign in ((a.lower, b.lower, -1), (a.upper, b.upper, 1)):
-            # an unbounded prismatic range is written as +-UNBOUNDED (urdfdom needs a number)
-            assert got == (want if np.isfinite(want) or a.kind == "revolute" else sign * UNBOUNDED)
+            # an unbounded prismatic range is written as +-POSITION_UNBOUNDED (urdfdom needs a number)
+            assert got == (want if np.isfinite(want) or a.kind == "revolute"
+                           else sign * POSITION_UNBOUNDED)
         assert a.armature == 0.0        # URDF has no armature (written as a comment)
     f, g = build_functions(derive(chain)), build_functions(derive(back))
     rng = np.random.default_rng(5)
