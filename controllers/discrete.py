@@ -116,20 +116,19 @@ class CompiledStep(DynamicsProvider):
         import casadi as ca
 
         super().__init__(int(robot.n))
-        have = getattr(robot, "functions", {})
-        missing = [f for f in self.needs if f not in have]
-        if missing:
+        try:     # the derivatives group: generated on first use, then kept with the build
+            step, jac = robot.casadi("step_rk4"), robot.casadi("step_rk4_jacobians")
+        except (KeyError, AttributeError) as exc:
             raise ProviderUnavailable(
                 f"dynamics provider 'compiled' is not available for {getattr(robot, 'name', 'this robot')}: "
-                f"the build has no {', '.join(missing)} (the derivatives function group); "
-                f"use provider 'graph' (CasADi AD on the serialized forward dynamics)")
+                f"the build has no {' or '.join(self.needs)} ({exc}); use provider 'graph' "
+                "(CasADi AD on the serialized forward dynamics)") from None
         if substeps != 1:
             raise OptimalControlError("provider 'compiled': substeps must be 1 (the build's step_rk4 "
                                       "is one RK4 step; shorten dt instead)")
         if hessian not in ("exact", "limited-memory"):
             raise OptimalControlError(f"hessian: expected 'exact' or 'limited-memory', got {hessian!r}")
         self.exact_hessian = hessian == "exact"
-        step, jac = robot.casadi("step_rk4"), robot.casadi("step_rk4_jacobians")
         n = self.n
         x, u, dt = ca.MX.sym("x", 2 * n), ca.MX.sym("u", n), ca.MX.sym("dt")
         out = ca.MX.sym("x_next", 2 * n)

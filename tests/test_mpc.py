@@ -38,33 +38,24 @@ def test_graph_step_matches_the_plant(planar2):
         np.testing.assert_allclose(got, np.concatenate(ref), rtol=0, atol=1e-10)
 
 
-class _WithCompiledStep:
-    """planar2 plus step_rk4 / step_rk4_jacobians, in the signatures of the derivatives group
-    (generator/functions.py), built here with CasADi until the build ships them."""
+class _WithoutDerivatives:
+    """planar2 as a model that has no derivatives group (e.g. a build of an older generator)."""
 
     def __init__(self, robot):
-        self._robot, n = robot, robot.n
-        q, qd, tau = (ca.SX.sym(s, n) for s in ("q", "qd", "tau"))
-        dt = ca.SX.sym("dt")
-        x = ca.vertcat(q, qd)
-        nxt = RK4Graph(robot).step(x, tau, dt)
-        self._extra = {
-            "step_rk4": ca.Function("step_rk4", [q, qd, tau, dt], [nxt[:n], nxt[n:]]),
-            "step_rk4_jacobians": ca.Function("step_rk4_jacobians", [q, qd, tau, dt],
-                                              [ca.jacobian(nxt, x), ca.jacobian(nxt, tau)]),
-        }
-        self.functions = {**robot.functions, **self._extra}
+        self._robot = robot
 
     def casadi(self, name):
-        return self._extra[name] if name in self._extra else self._robot.casadi(name)
+        if name.startswith("step_"):
+            raise KeyError(f"no function {name!r}")
+        return self._robot.casadi(name)
 
     def __getattr__(self, name):
         return getattr(self._robot, name)
 
 
 def test_compiled_provider_unavailable_is_a_clear_error(planar2):
-    with pytest.raises(ProviderUnavailable, match="step_rk4.*derivatives function group.*graph"):
-        provider(planar2, "compiled")
+    with pytest.raises(ProviderUnavailable, match="step_rk4.*graph"):
+        provider(_WithoutDerivatives(planar2), "compiled")
     with pytest.raises(OptimalControlError, match="unknown dynamics provider 'fast'; known: graph, compiled"):
         provider(planar2, "fast")
 
@@ -72,7 +63,7 @@ def test_compiled_provider_unavailable_is_a_clear_error(planar2):
 def test_compiled_provider_jacobian_matches_finite_differences(planar2):
     """CasADi's Jacobian of the compiled provider's step is the given one and agrees with
     central differences of the plant."""
-    robot = _WithCompiledStep(planar2)
+    robot = planar2      # step_rk4 and its Jacobians from the build's derivatives group
     dyn = CompiledStep(robot)
     x, u, h = ca.MX.sym("x", 4), ca.MX.sym("u", 2), 0.02
     jac = ca.Function("j", [x, u], [ca.jacobian(dyn.step(x, u, h), ca.vertcat(x, u))])
@@ -109,7 +100,7 @@ def test_mpc_with_compiled_provider_gives_the_same_torque(planar2):
     V = np.zeros((3, 7))
     opts = MPCOptions(horizon=6, dt=0.02, tol=1e-10, max_iter=200)
     graph = TrackingMPC(planar2, opts).solve(x0, P, V)
-    compiled = TrackingMPC(_WithCompiledStep(planar2), opts, dynamics=CompiledStep(_WithCompiledStep(planar2)))
+    compiled = TrackingMPC(planar2, opts, dynamics=CompiledStep(planar2))
     sol = compiled.solve(x0, P, V)
     np.testing.assert_allclose(sol.U, graph.U, rtol=0, atol=1e-5)
 
@@ -150,4 +141,5 @@ def test_cli_mpc_writes_metrics_and_figures(tmp_path, planar2):
     m = json.loads((out / "metrics.json").read_text())
     assert m["steps"] == 4 and m["horizon"] == 5 and m["limits"]["defaulted"] == ["velocity", "effort"]
     assert all((out / f).stat().st_size > 0 for f in ("mpc_path.png", "mpc_errors.png", "mpc_torques.png"))
-    assert main(["mpc", "planar2", "--steps", "2", "--provider", "compiled", "--out", str(out)]) == 2
+    # the build's compiled step and Jacobians (derivatives group) drive the same problem
+    assert main(["mpc", "planar2", "--steps", "2", "--provider", "compiled", "--out", str(out)]) == 0
