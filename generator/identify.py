@@ -48,9 +48,13 @@ class IdentificationModel:
     base_regressor: ca.Function       # (q, qd, qdd) -> Yb (n, r)
 
 
-def identification_model(chain: Chain, friction: bool = True) -> IdentificationModel:
-    """Derive the regressor of ``chain`` and its base parameters (with joint friction by default)."""
-    F = regressor_functions(chain)
+def identification_model(chain: Chain, friction: bool = True,
+                         functions: dict[str, ca.Function] | None = None) -> IdentificationModel:
+    """Derive the regressor of ``chain`` and its base parameters (with joint friction by default).
+
+    functions: regressor.regressor_functions(chain) when already derived.
+    """
+    F = functions if functions is not None else regressor_functions(chain)
     Y = F["regressor_friction" if friction else "regressor"]
     base = base_parameters(chain, friction=friction, regressor=Y)
     return IdentificationModel(chain, base, base_regressor_function(Y, base))
@@ -63,7 +67,9 @@ class IdentificationResult:
     names, values (r,): the base parameters and their estimates [units of the kept parameter];
     std (r,): standard deviations; relative_std (r,): std / |value| (inf at 0);
     residual_rms (n,): rms of tau - Yb values per joint [N m or N];
-    condition: condition number of the (weighted) stacked base regressor; samples: N used.
+    condition: condition number of the (weighted) stacked base regressor; samples: N used;
+    covariance (r, r): s^2 (W^T W)^-1 of the weighted system (std = sqrt of its diagonal);
+    weights (n,): the per-joint weights used (1 / sigma_j; ones without weighting).
     """
 
     names: tuple[str, ...]
@@ -72,6 +78,8 @@ class IdentificationResult:
     residual_rms: np.ndarray
     condition: float
     samples: int
+    covariance: np.ndarray
+    weights: np.ndarray
 
     @property
     def relative_std(self) -> np.ndarray:
@@ -135,18 +143,14 @@ def _check_data(model: IdentificationModel, t, q, qd, qdd, tau):
     return out
 
 
-def least_squares(model: IdentificationModel | Chain, t, q, qd=None, qdd=None, tau=None,
-                  weights: np.ndarray | str | None = None, window: int = 21, order: int = 4
-                  ) -> IdentificationResult:
-    """Estimate the base parameters from samples (module docstring).
+def prepare_data(model: IdentificationModel, t, q, qd=None, qdd=None, tau=None, window: int = 21,
+                 order: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The checked samples (t, q, qd, qdd, tau) that :func:`least_squares` fits.
 
-    t: (N,) [s]; q, qd, qdd, tau: (N, n) [rad, rad/s, rad/s^2, N m] (prismatic: m, N).
-    qd and qdd may be None together: they are then estimated from q (savitzky_golay with
-    ``window`` and ``order``; the edge samples are dropped). weights: None, (n,) per-joint
-    weights (1 / sigma_j), or "auto".
+    Shapes and values are checked (DataError naming the array, sample and joint); without qd
+    and qdd they are estimated from q (savitzky_golay, the edge samples dropped); too few
+    samples for the base parameters is an error.
     """
-    if isinstance(model, Chain):
-        model = identification_model(model)
     if tau is None:
         raise DataError("tau: the measured joint torques are required")
     if (qd is None) != (qdd is None):
@@ -160,6 +164,24 @@ def least_squares(model: IdentificationModel | Chain, t, q, qd=None, qdd=None, t
     if N * n <= r:
         raise DataError(f"{N} samples give {N * n} equations for {r} base parameters; "
                         f"need more than {r // n + 1} samples (in practice many more)")
+    return d["t"], d["q"], d["qd"], d["qdd"], d["tau"]
+
+
+def least_squares(model: IdentificationModel | Chain, t, q, qd=None, qdd=None, tau=None,
+                  weights: np.ndarray | str | None = None, window: int = 21, order: int = 4
+                  ) -> IdentificationResult:
+    """Estimate the base parameters from samples (module docstring).
+
+    t: (N,) [s]; q, qd, qdd, tau: (N, n) [rad, rad/s, rad/s^2, N m] (prismatic: m, N).
+    qd and qdd may be None together: they are then estimated from q (savitzky_golay with
+    ``window`` and ``order``; the edge samples are dropped). weights: None, (n,) per-joint
+    weights (1 / sigma_j), or "auto".
+    """
+    if isinstance(model, Chain):
+        model = identification_model(model)
+    d = dict(zip(("t", "q", "qd", "qdd", "tau"),
+                 prepare_data(model, t, q, qd, qdd, tau, window, order)))
+    n, r, N = model.chain.n, model.base.count, d["t"].shape[0]
     W = stacked(model.base_regressor, d["q"], d["qd"], d["qdd"])
     y = d["tau"].reshape(-1)
     _check_excitation(W, model.base)
@@ -170,13 +192,15 @@ def least_squares(model: IdentificationModel | Chain, t, q, qd=None, qdd=None, t
             raise DataError(f"weights: expected {n} positive numbers (1 / sigma per joint), got {w!r:.80}")
     elif weights not in (None, "auto"):
         raise DataError(f"weights: expected None, 'auto' or {n} numbers, got {weights!r:.40}")
-    values, std, cond = _solve(W, y, w, n)
+    values, cov, cond = _solve(W, y, w, n)
     if weights == "auto":
         res = (y - W @ values).reshape(N, n)
         sigma = np.sqrt(np.mean(res ** 2, axis=0) * N * n / (N * n - r))
-        values, std, cond = _solve(W, y, 1.0 / np.maximum(sigma, 1e-12 * sigma.max()), n)
+        w = 1.0 / np.maximum(sigma, 1e-12 * sigma.max())
+        values, cov, cond = _solve(W, y, w, n)
     rms = np.sqrt(np.mean((y - W @ values).reshape(N, n) ** 2, axis=0))
-    return IdentificationResult(model.base.names, values, std, rms, cond, N)
+    return IdentificationResult(model.base.names, values, np.sqrt(np.diag(cov)), rms, cond, N,
+                                cov, w)
 
 
 def _solve(W: np.ndarray, y: np.ndarray, w: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, float]:
@@ -187,7 +211,7 @@ def _solve(W: np.ndarray, y: np.ndarray, w: np.ndarray, n: int) -> tuple[np.ndar
     s2 = float(np.sum((yw - Ww @ values) ** 2)) / dof
     _, s, Vt = np.linalg.svd(Ww, full_matrices=False)
     cov = (Vt.T / s ** 2) @ Vt * s2
-    return values, np.sqrt(np.diag(cov)), float(s[0] / s[-1])
+    return values, cov, float(s[0] / s[-1])
 
 
 def _check_excitation(W: np.ndarray, base: BaseParameters, tolerance: float = 1e-6) -> None:
@@ -206,12 +230,57 @@ def _check_excitation(W: np.ndarray, base: BaseParameters, tolerance: float = 1e
 # Excitation trajectories
 
 
+DEFAULT_POSITION = {"revolute": np.pi / 2, "prismatic": 0.2}   # +- around 0 [rad | m]
+DEFAULT_VELOCITY = {"revolute": 1.0, "prismatic": 0.5}         # [rad/s | m/s]
+DEFAULT_ACCELERATION = 5.0                                     # [rad/s^2 | m/s^2]
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The limits an excitation trajectory keeps, per joint (n,), and where each came from.
+
+    lower, upper [rad | m]; velocity [rad/s | m/s]; acceleration [rad/s^2 | m/s^2];
+    sources: per joint, e.g. ``"position: description, velocity: default, acceleration: given"``.
+    Without a limit in the description the defaults are +-pi/2 rad (+-0.2 m) around 0,
+    1 rad/s (0.5 m/s) and 5 rad/s^2 (5 m/s^2); the acceleration is never in a description.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    sources: tuple[str, ...]
+
+
+def excitation_limits(chain: Chain, acceleration_limit: float | np.ndarray | None = None,
+                      velocity_limit: float | np.ndarray | None = None) -> Limits:
+    """The limits :func:`excitation` uses for ``chain`` (class Limits for the defaults)."""
+    n = chain.n
+    lo, hi, vel, srcs = [], [], [], []
+    for j in chain.joints:
+        pos = np.isfinite(j.lower) and np.isfinite(j.upper)
+        d = DEFAULT_POSITION[j.kind]
+        lo.append(j.lower if np.isfinite(j.lower) else (min(-d, j.upper - 2 * d) if np.isfinite(j.upper) else -d))
+        hi.append(j.upper if np.isfinite(j.upper) else (max(d, j.lower + 2 * d) if np.isfinite(j.lower) else d))
+        vel.append(j.velocity if np.isfinite(j.velocity) else DEFAULT_VELOCITY[j.kind])
+        vsrc = "given" if velocity_limit is not None else ("description" if np.isfinite(j.velocity) else "default")
+        srcs.append(f"position: {'description' if pos else 'default'}, velocity: {vsrc}, "
+                    f"acceleration: {'given' if acceleration_limit is not None else 'default'}")
+    v = np.broadcast_to(np.asarray(velocity_limit if velocity_limit is not None else vel, dtype=float), (n,))
+    a = np.broadcast_to(np.asarray(acceleration_limit if acceleration_limit is not None
+                                   else DEFAULT_ACCELERATION, dtype=float), (n,))
+    if np.any(v <= 0) or np.any(a <= 0) or not (np.all(np.isfinite(v)) and np.all(np.isfinite(a))):
+        raise DataError(f"velocity and acceleration limits must be positive and finite, got {v}, {a}")
+    return Limits(np.array(lo, dtype=float), np.array(hi, dtype=float), v.copy(), a.copy(), tuple(srcs))
+
+
 @dataclass(frozen=True)
 class Excitation:
     """A periodic excitation trajectory sampled on t.
 
     t (N,) [s]; q, qd, qdd (N, n); a, b (n, L) Fourier coefficients [rad/s], q0 (n,) [rad];
-    period [s]; condition: condition number of the stacked base regressor on the samples.
+    period [s]; condition: condition number of the stacked base regressor on the samples;
+    limits: the limits kept (checked on the samples).
     """
 
     t: np.ndarray
@@ -223,13 +292,17 @@ class Excitation:
     q0: np.ndarray
     period: float
     condition: float
+    limits: Limits | None = None
 
     def write(self, path: str | Path, joint_names: tuple[str, ...]) -> Path:
         """Write as .npz (all arrays) or .csv (t, then q, qd, qdd per joint, with a header)."""
         path = Path(path)
         if path.suffix == ".npz":
+            extra = {} if self.limits is None else dict(
+                lower=self.limits.lower, upper=self.limits.upper,
+                velocity_limit=self.limits.velocity, acceleration_limit=self.limits.acceleration)
             np.savez(path, t=self.t, q=self.q, qd=self.qd, qdd=self.qdd, a=self.a, b=self.b,
-                     q0=self.q0, period=self.period, condition=self.condition)
+                     q0=self.q0, period=self.period, condition=self.condition, **extra)
         elif path.suffix == ".csv":
             cols = ["t"] + [f"{k}_{j}" for k in ("q", "qd", "qdd") for j in joint_names]
             data = np.column_stack([self.t, self.q, self.qd, self.qdd])
@@ -237,6 +310,10 @@ class Excitation:
         else:
             raise DataError(f"{path}: write .csv or .npz")
         return path
+
+    def sample(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q, qd, qdd (len(t), n) of the series at times t [s] (periodic beyond one period)."""
+        return fourier(np.asarray(t, dtype=float), self.a, self.b, self.q0, 2 * np.pi / self.period)
 
 
 def fourier(t: np.ndarray, a: np.ndarray, b: np.ndarray, q0: np.ndarray, w: float):
@@ -251,29 +328,26 @@ def fourier(t: np.ndarray, a: np.ndarray, b: np.ndarray, q0: np.ndarray, w: floa
 
 
 def excitation(model: IdentificationModel | Chain, period: float = 10.0, harmonics: int = 5,
-               samples: int = 200, acceleration_limit: float | np.ndarray = 5.0,
+               samples: int = 200, acceleration_limit: float | np.ndarray | None = None,
                velocity_limit: float | np.ndarray | None = None, iterations: int = 300,
                seed: int = 0) -> Excitation:
     """Design a Fourier excitation trajectory (module docstring).
 
-    period [s]; harmonics L; samples on one period; acceleration_limit [rad/s^2 | m/s^2];
-    velocity_limit: default the joints' velocity limits (1 rad/s or 0.5 m/s where unlimited);
-    positions stay inside the joint limits (+-pi/2 around 0 where unlimited, +-0.2 m prismatic).
+    period [s]; harmonics L; samples on one period; acceleration_limit [rad/s^2 | m/s^2]
+    (default 5); velocity_limit: default the joints' velocity limits; positions stay inside the
+    joint limits (Limits and excitation_limits for the defaults where the description has none).
     """
     if isinstance(model, Chain):
         model = identification_model(model)
+    if not (period > 0 and np.isfinite(period)) or harmonics < 1 or samples < 2:
+        raise DataError(f"excitation: need period > 0, harmonics >= 1 and samples >= 2, got "
+                        f"{period}, {harmonics}, {samples}")
     chain, n = model.chain, model.chain.n
-    lo = np.array([j.lower if np.isfinite(j.lower) else (-np.pi / 2 if j.kind == "revolute" else -0.2)
-                   for j in chain.joints])
-    hi = np.array([j.upper if np.isfinite(j.upper) else (np.pi / 2 if j.kind == "revolute" else 0.2)
-                   for j in chain.joints])
-    vmax = np.broadcast_to(np.asarray(velocity_limit if velocity_limit is not None else
-                           [j.velocity if np.isfinite(j.velocity) else (1.0 if j.kind == "revolute" else 0.5)
-                            for j in chain.joints], dtype=float), (n,))
-    amax = np.broadcast_to(np.asarray(acceleration_limit, dtype=float), (n,))
+    limits = excitation_limits(chain, acceleration_limit, velocity_limit)
+    vmax, amax = limits.velocity, limits.acceleration
     w = 2 * np.pi / period
     t = np.arange(samples) * (period / samples)
-    mid, half = (lo + hi) / 2, (hi - lo) / 2
+    mid, half = (limits.lower + limits.upper) / 2, (limits.upper - limits.lower) / 2
     rng = np.random.default_rng(seed)
 
     def unpack(x):
@@ -306,4 +380,4 @@ def excitation(model: IdentificationModel | Chain, period: float = 10.0, harmoni
         a, b = a * scale, b * scale
         q, qd, qdd = fourier(t, a, b, mid, w)
     s = np.linalg.svd(stacked(model.base_regressor, q, qd, qdd), compute_uv=False)
-    return Excitation(t, q, qd, qdd, a, b, mid.copy(), period, float(s[0] / s[-1]))
+    return Excitation(t, q, qd, qdd, a, b, mid.copy(), period, float(s[0] / s[-1]), limits)

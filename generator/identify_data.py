@@ -1,0 +1,127 @@
+"""Recorded motion for identification: reading CSV and NPZ files into checked arrays.
+
+CSV: one header line of comma-separated column names, then one row of numbers per sample:
+
+    t, q1..qn, [qd1..qdn, qdd1..qddn,] tau1..taun
+
+Joint columns are named either by 1-based index (``q1``, ``qd1``, ``qdd1``, ``tau1``) or by the
+chain's joint name (``q_right_j0``, ``qd_right_j0``, ``qdd_right_j0``, ``tau_right_j0``: the
+names ``robot-dyngen excite`` writes); the order of the columns is free, extra columns are
+an error (a typo would otherwise be ignored). qd and qdd come together or not at all; without
+them they are estimated from q (identify.savitzky_golay).
+
+NPZ: arrays ``t`` (N,), ``q`` (N, n), ``tau`` (N, n) and optionally ``qd``, ``qdd`` (N, n);
+other arrays are ignored (an excitation NPZ can be extended with ``tau``).
+
+Units: t [s], q [rad | m], qd [rad/s | m/s], qdd [rad/s^2 | m/s^2], tau [N m | N].
+Every error is a DataError whose message starts with the file name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .description import Chain
+from .identify import DataError
+
+QUANTITIES = ("q", "qd", "qdd", "tau")
+
+
+@dataclass(frozen=True)
+class MotionData:
+    """Samples of a recorded motion: t (N,) [s]; q, tau (N, n); qd, qdd (N, n) or None."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray | None
+    qdd: np.ndarray | None
+    tau: np.ndarray
+    source: str = ""
+
+
+def _columns(chain: Chain, quantity: str) -> list[tuple[str, str]]:
+    """(index name, joint name) of each joint's column of one quantity."""
+    return [(f"{quantity}{i + 1}", f"{quantity}_{name}") for i, name in enumerate(chain.joint_names)]
+
+
+def read_csv(path: Path, chain: Chain) -> MotionData:
+    """Read a CSV file (module docstring) for ``chain``."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            header = fh.readline()
+            body = fh.read()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DataError(f"{path}: cannot read: {exc}") from None
+    names = [h.strip() for h in header.strip().split(",")]
+    if not names or names[0] != "t":
+        raise DataError(f"{path}: the first line must be a header starting with 't' "
+                        f"(t,q1..q{chain.n},[qd..,qdd..],tau1..tau{chain.n}), got {header.strip()[:80]!r}")
+    if len(set(names)) != len(names):
+        raise DataError(f"{path}: duplicate columns in the header")
+    index = {nm: k for k, nm in enumerate(names)}
+    rows = [r for r in body.splitlines() if r.strip()]
+    data = np.empty((len(rows), len(names)))
+    for k, row in enumerate(rows):
+        cells = row.split(",")
+        if len(cells) != len(names):
+            raise DataError(f"{path}: line {k + 2} has {len(cells)} values, the header {len(names)}")
+        try:
+            data[k] = [float(c) for c in cells]
+        except ValueError:
+            raise DataError(f"{path}: line {k + 2}: not a number in {row[:80]!r}") from None
+    used = {"t"}
+    arrays: dict[str, np.ndarray | None] = {}
+    for qty in QUANTITIES:
+        cols = []
+        for by_index, by_name in _columns(chain, qty):
+            hit = [c for c in (by_index, by_name) if c in index]
+            cols.append(hit[0] if hit else None)
+        if all(c is None for c in cols):
+            arrays[qty] = None
+            continue
+        missing = [_columns(chain, qty)[i][0] for i, c in enumerate(cols) if c is None]
+        if missing:
+            raise DataError(f"{path}: columns {', '.join(missing)} are missing ({qty} needs one "
+                            f"column per joint: {qty}1..{qty}{chain.n} or {qty}_<joint name>)")
+        used.update(cols)
+        arrays[qty] = data[:, [index[c] for c in cols]]
+    extra = [nm for nm in names if nm not in used]
+    if extra:
+        raise DataError(f"{path}: unknown columns {', '.join(extra[:6])}; valid: t, q1..q{chain.n}, "
+                        f"qd.., qdd.., tau1..tau{chain.n} (or q_<joint>, ... with joints "
+                        f"{', '.join(chain.joint_names)})")
+    for qty in ("q", "tau"):
+        if arrays[qty] is None:
+            raise DataError(f"{path}: no {qty} columns ({qty}1..{qty}{chain.n}); they are required")
+    return MotionData(data[:, index["t"]], arrays["q"], arrays["qd"], arrays["qdd"],  # type: ignore[arg-type]
+                      arrays["tau"], str(path))  # type: ignore[arg-type]
+
+
+def read_npz(path: Path, chain: Chain) -> MotionData:
+    """Read an NPZ file (module docstring) for ``chain``."""
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            arrays = {k: np.array(f[k]) for k in f.files}
+    except (OSError, ValueError) as exc:
+        raise DataError(f"{path}: not a readable .npz file: {exc}") from None
+    missing = [k for k in ("t", "q", "tau") if k not in arrays]
+    if missing:
+        raise DataError(f"{path}: arrays {', '.join(missing)} are missing; expected t (N,), "
+                        f"q (N, {chain.n}), tau (N, {chain.n}) and optionally qd, qdd")
+    return MotionData(arrays["t"], arrays["q"], arrays.get("qd"), arrays.get("qdd"), arrays["tau"],
+                      str(path))
+
+
+def read_data(path: str | Path, chain: Chain) -> MotionData:
+    """Read recorded motion from a .csv or .npz file (module docstring)."""
+    path = Path(path)
+    if not path.is_file():
+        raise DataError(f"{path}: no such file")
+    if path.suffix.lower() == ".csv":
+        return read_csv(path, chain)
+    if path.suffix.lower() == ".npz":
+        return read_npz(path, chain)
+    raise DataError(f"{path}: expected a .csv or .npz file")
