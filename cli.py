@@ -5,6 +5,8 @@
     robot-dyngen latex ROBOT [--symbolic] [--out DIR]
     robot-dyngen export ROBOT --out DIR
     robot-dyngen list [ROBOT | FILE.urdf]
+    robot-dyngen excite ROBOT [--period S] [--harmonics K] [--samples N] [--out DIR]
+    robot-dyngen identify ROBOT --data FILE [--friction | --no-friction] [--weights auto|none] [--out DIR]
 plus the controller experiments (demo, track, servo, compare) from controllers/commands.py.
 ``python cli.py ...`` in a source checkout and ``python -m generator ...`` run the same main.
 ROBOT is a name in robots/ or a path to a .yaml or .urdf description.
@@ -149,6 +151,46 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError("must be a positive number")
+    return value
+
+
+def cmd_excite(args: argparse.Namespace) -> int:
+    from generator.identify import excitation, identification_model
+    from generator.identify_report import write_excitation
+    from generator.robots import read
+    chain = read(args.robot)
+    model = identification_model(chain, friction=not args.no_friction)
+    exc = excitation(model, period=args.period, harmonics=args.harmonics, samples=args.samples,
+                     acceleration_limit=args.acceleration, iterations=args.iterations, seed=args.seed)
+    paths = write_excitation(exc, chain, args.out or f"excitation_{chain.name}")
+    for name, lo, hi, v, a, src in zip(chain.joint_names, exc.limits.lower, exc.limits.upper,
+                                       exc.limits.velocity, exc.limits.acceleration, exc.limits.sources):
+        print(f"  {name}: q in [{lo:.4g}, {hi:.4g}], |qd| <= {v:.4g}, |qdd| <= {a:.4g} ({src})")
+    print(f"{chain.name}: {model.base.count} base parameters, condition number "
+          f"{exc.condition:.4g} on {len(exc.t)} samples")
+    for path in paths:
+        print(f"wrote {path}")
+    return 0
+
+
+def cmd_identify(args: argparse.Namespace) -> int:
+    from generator.identify_report import identify
+    out = args.out or f"identification_{Path(args.data).stem}"
+    ident, rep = identify(args.robot, args.data, out, friction=args.friction,
+                          weights=None if args.weights == "none" else "auto")
+    print(f"{rep['robot']}: {rep['base_parameter_count']} base parameters from {rep['samples']} "
+          f"samples, condition number {rep['condition_number']:.4g}")
+    for key in ("nominal", "base", "identified"):
+        rms = ", ".join(f"{v:.4g}" for v in rep["residual_rms"][key].values())
+        print(f"  residual rms {key:<10}: {rms}")
+    print(f"wrote {out}/report.md, report.json, figures and {rep['identified_description']}")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     from generator import __version__
     p = argparse.ArgumentParser(prog=PROG, description="Symbolic-to-code robot dynamics generator: "
@@ -197,6 +239,43 @@ def parser() -> argparse.ArgumentParser:
                         "to every leaf, to choose --base and --tip.")
     ls.add_argument("robot", metavar="ROBOT", nargs="?", help="a robot name or description file")
     ls.set_defaults(func=cmd_list)
+    x = sub.add_parser("excite", help="design an excitation trajectory for identification",
+                       description="Design a periodic finite-Fourier-series trajectory that keeps "
+                       "the joint position and velocity limits of the description (defaults where "
+                       "it has none: +-pi/2 rad or +-0.2 m, 1 rad/s or 0.5 m/s) and an acceleration "
+                       "limit, minimising the condition number of the stacked base regressor. "
+                       "Writes excitation.csv, excitation.npz and excitation.png into OUT.")
+    x.add_argument("robot", metavar="ROBOT", help="name in robots/ or path to a .yaml/.urdf file")
+    x.add_argument("--period", type=_positive_float, default=10.0, help="period [s] (default 10)")
+    x.add_argument("--harmonics", type=_positive, default=5, help="harmonics (default 5)")
+    x.add_argument("--samples", type=_positive, default=200,
+                   help="samples on one period (default 200)")
+    x.add_argument("--acceleration", type=_positive_float, default=None,
+                   help="acceleration limit [rad/s^2 or m/s^2] of every joint (default 5)")
+    x.add_argument("--iterations", type=_natural, default=300,
+                   help="optimisation iterations (default 300)")
+    x.add_argument("--seed", type=_natural, default=0, help="random seed (default 0)")
+    x.add_argument("--no-friction", action="store_true",
+                   help="rigid-body base parameters only (default: with joint friction)")
+    x.add_argument("--out", metavar="DIR", help="output folder (default excitation_<robot>)")
+    x.set_defaults(func=cmd_excite)
+    d = sub.add_parser("identify", help="identify inertial parameters from recorded motion",
+                       description="Estimate the base parameters from recorded motion by "
+                       "(weighted) least squares, then physically consistent standard parameters "
+                       "near the description's whose base projection fits them. DATA: a CSV with "
+                       "header t,q1..qn,[qd1..qdn,qdd1..qddn,]tau1..taun (or q_<joint>, ...) or an "
+                       "NPZ with t, q, [qd, qdd,] tau; without qd and qdd they come from a "
+                       "Savitzky-Golay filter (window 21, degree 4, uniform sampling). Writes "
+                       "report.md, report.json, prediction figures and <robot>_identified.yaml "
+                       "(a description that generate accepts) into OUT.")
+    d.add_argument("robot", metavar="ROBOT", help="name in robots/ or path to a .yaml/.urdf file")
+    d.add_argument("--data", metavar="FILE", required=True, help="recorded motion (.csv or .npz)")
+    d.add_argument("--friction", action=argparse.BooleanOptionalAction, default=True,
+                   help="identify armature and friction per joint too (default: yes)")
+    d.add_argument("--weights", choices=("auto", "none"), default="auto",
+                   help="auto: per-joint 1/sigma from a first pass (default); none: unweighted")
+    d.add_argument("--out", metavar="DIR", help="output folder (default identification_<data>)")
+    d.set_defaults(func=cmd_identify)
     from controllers.commands import add_commands   # an error here is a bug: let it show
     add_commands(sub)
     return p

@@ -22,7 +22,8 @@ parameters pi0 that fixes the null space: per link the standard deviations S_k a
 inertias, m0 the nominal mass (at least 1e-3 of the mean link mass) and l = sqrt(tr(Sigma0)/m0)
 the nominal radius of gyration about the link origin, clipped to [0.01, 1] m. A nominal link
 that is not physically consistent (a PUMA link violates the triangle inequality) starts from its
-pseudo-inertia with negative eigenvalues raised to 1e-9 of its trace.
+pseudo-inertia with eigenvalues below 1e-6 of its trace raised to that (a thin rod becomes a
+body of 1e-6 relative thickness; directions the data do not see stay there).
 """
 
 from __future__ import annotations
@@ -80,7 +81,7 @@ def link_theta(p: np.ndarray) -> np.ndarray:
     positive definite first (module docstring)."""
     J = pseudo_inertia(np.asarray(p, dtype=float))
     w, V = np.linalg.eigh(J)
-    J = (V * np.maximum(w, 1e-9 * max(float(np.trace(J)), 1e-12))) @ V.T
+    J = (V * np.maximum(w, 1e-6 * max(float(np.trace(J)), 1e-12))) @ V.T
     P = np.eye(4)[::-1]
     U = P @ np.linalg.cholesky(P @ J @ P) @ P            # upper triangular, J = U U^T
     return np.concatenate([np.log(np.diag(U)), [U[a, b] for a, b in _OFF]])
