@@ -122,6 +122,17 @@ def _whitener(cov: np.ndarray) -> np.ndarray:
     return (V / np.sqrt(w)) @ V.T
 
 
+def _linear_start(A: np.ndarray, b: np.ndarray, nominal: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """The minimiser of the cost without the consistency constraint (a linear least-squares
+    problem; joint parameters get a weak prior, 1e3 times their nominal size or 1): the
+    starting point of the iteration once every link is made consistent (link_theta)."""
+    p, m = nominal.shape[0], S.shape[0]
+    scale = np.concatenate([S, 1e3 * np.maximum(np.abs(nominal[m:]), 1.0)])
+    A2 = np.vstack([A, np.diag(1.0 / scale)])
+    b2 = np.concatenate([b - A @ nominal, np.zeros(p)])
+    return nominal + np.linalg.lstsq(A2, b2, rcond=None)[0]
+
+
 def consistent_parameters(K: np.ndarray, base_values: np.ndarray, covariance: np.ndarray,
                           nominal: np.ndarray, n: int, prior: float = 0.3,
                           start: np.ndarray | None = None, iterations: int = 200,
@@ -129,9 +140,9 @@ def consistent_parameters(K: np.ndarray, base_values: np.ndarray, covariance: np
     """Physically consistent standard parameters (module docstring).
 
     K: (r, p) base map, p = 10 n or 13 n; base_values (r,) and covariance (r, r): the
-    least-squares estimate; nominal (p,): the prior's centre (joint parameters there only start
-    the iteration, they have no prior); start: optional (p,) starting point (default nominal,
-    joint parameters at least 1e-4). Stops when the cost (half the sum of the two terms, a
+    least-squares estimate; nominal (p,): the prior's centre (joint parameters have no prior);
+    start: optional (p,) starting point (default: the solution without the consistency
+    constraint, see _linear_start; joint parameters at least 1e-4). Stops when the cost (half the sum of the two terms, a
     negative log-likelihood) fell by less than ``tolerance`` over ``window`` iterations:
     parameters that differ by less are statistically the same; a link or joint parameter that
     tends to a boundary (zero mass, zero friction) approaches it only slowly.
@@ -141,12 +152,12 @@ def consistent_parameters(K: np.ndarray, base_values: np.ndarray, covariance: np
         raise ParameterError(f"consistent_parameters: K {K.shape}, nominal {nominal.shape}, "
                              f"base values {base_values.shape} do not fit {n} joints")
     joints = p == 13 * n
-    x0 = nominal if start is None else start
     links0 = nominal[:10 * n].reshape(n, 10)
-    theta = np.concatenate([link_theta(q) for q in x0[:10 * n].reshape(n, 10)]
-                           + ([np.log(np.maximum(x0[10 * n:], 1e-4))] if joints else []))
     Wd = _whitener(covariance)
     S = _prior_scales(links0, prior).reshape(-1)
+    x0 = _linear_start(Wd @ K, Wd @ base_values, nominal, S) if start is None else start
+    theta = np.concatenate([link_theta(q) for q in x0[:10 * n].reshape(n, 10)]
+                           + ([np.log(np.maximum(x0[10 * n:], 1e-4))] if joints else []))
 
     def residual(th):
         pis, jacs = zip(*(link_parameters_and_jacobian(th[10 * k:10 * k + 10]) for k in range(n)))
