@@ -2,7 +2,7 @@
 
     robot-dyngen generate ROBOT [--base LINK] [--tip LINK] [--out DIR] [--force]
     robot-dyngen check ROBOT [--samples N] [--seed S]
-    robot-dyngen latex ROBOT [--symbolic] [--out DIR]
+    robot-dyngen latex ROBOT [--symbolic] [--base-parameters] [--out DIR]
     robot-dyngen export ROBOT --out DIR
     robot-dyngen list [ROBOT | FILE.urdf]
     robot-dyngen excite ROBOT [--period S] [--harmonics K] [--samples N] [--out DIR]
@@ -69,7 +69,7 @@ def cmd_check(args: argparse.Namespace) -> int:
 def cmd_latex(args: argparse.Namespace) -> int:
     from generator.latex import write_document
     tex, pdf = write_document(args.robot, out=args.out, symbolic=args.symbolic, base=args.base,
-                              tip=args.tip)
+                              tip=args.tip, base_parameters=args.base_parameters)
     print(f"wrote {tex}")
     print(f"wrote {pdf}" if pdf else "pdflatex not found: no PDF (apt-get install texlive-latex-base)")
     return 0
@@ -220,6 +220,8 @@ def parser() -> argparse.ArgumentParser:
                        "(derivation.tex, and derivation.pdf where pdflatex is installed).")
     _robot_args(t, "folder for builds: writes DIR/<robot>/derivation.tex (default as for generate)")
     t.add_argument("--symbolic", action="store_true", help="parameters as symbols, not numbers")
+    t.add_argument("--base-parameters", action="store_true",
+                   help="add a section with the base parameters as regrouped expressions")
     t.set_defaults(func=cmd_latex)
     e = sub.add_parser("export", help="write a self-contained C/CMake project of a robot's dynamics",
                        description="Generate (or reuse) the build, then write into OUT a folder "

@@ -8,6 +8,7 @@ import jinja2
 
 from ..description import Chain
 from .assemble import derivation
+from .base_section import base_parameter_section
 from .context import CLOSED_FORM_MAX_JOINTS
 from .layout import display_equations, render_align, render_flow
 from .printer import FLOAT_DIGITS, make_printer
@@ -17,8 +18,12 @@ from .tables import dh_table, inertial_table, joint_table, parameter_table, step
 TEMPLATES = Path(__file__).resolve().parent.parent / "templates"
 
 
-def document(chain: Chain, symbolic: bool = False) -> str:
-    """The whole derivation document (.tex text) of ``chain``."""
+def document(chain: Chain, symbolic: bool = False, base_parameters: bool = False) -> str:
+    """The whole derivation document (.tex text) of ``chain``.
+
+    base_parameters: add the section of the base parameters as regrouped expressions
+    (base_section.py; one more derivation, about 2 s for 7 joints).
+    """
     from .. import __version__
     der = derivation(chain, symbolic)
     pr = make_printer(der.names, der.dynamics.kinematics.q)
@@ -52,6 +57,7 @@ def document(chain: Chain, symbolic: bool = False) -> str:
         "program_size": len(dyn.program),
         "closed_max": CLOSED_FORM_MAX_JOINTS,
         "digits": FLOAT_DIGITS,
+        "base": base_parameter_section(chain) if base_parameters else None,
     }
     env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(TEMPLATES)), autoescape=False, keep_trailing_newline=True,

@@ -18,21 +18,23 @@ PDFLATEX_TIMEOUT = 300          # [s] per pdflatex run
 
 def write_document(robot: str, out: str | Path | None = None, symbolic: bool = False,
                    base: str | None = None, tip: str | None = None,
-                   progress: Callable[[str], Any] | None = None) -> tuple[Path, Path | None]:
+                   progress: Callable[[str], Any] | None = None,
+                   base_parameters: bool = False) -> tuple[Path, Path | None]:
     """Write derivation.tex (and derivation.pdf where pdflatex is installed) for ``robot``.
 
     robot: a name in robots/ or a path to a description file. out: the folder that holds
     builds, as for ``generate`` (default generated/ or $ROBOTGEN_GENERATED_DIR); the files go
     to out/<robot name>/. Returns (tex path, pdf path or None when pdflatex is missing).
     Files are written to a temporary name and moved into place; a pdflatex failure raises
-    BuildError with the end of its log and leaves no PDF behind.
+    BuildError with the end of its log and leaves no PDF behind. base_parameters: add the
+    section of the base parameters (render.document).
     """
     from ..build import folder_name, generated_dir
     from ..robots import read
     say = progress or (lambda message: None)
     chain = read(robot, base, tip)
     say(f"latex: deriving {chain.name} ({'symbolic' if symbolic else 'numeric'} parameters)")
-    text = document(chain, symbolic)
+    text = document(chain, symbolic, base_parameters)
     # The document belongs to the build it describes: the same folder (build.folder_name), and
     # a rebuild of the same description keeps it (emit.KEPT_ACROSS_REBUILDS).
     folder = (Path(out) if out is not None else generated_dir()) / folder_name(chain, base, tip)
