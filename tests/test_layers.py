@@ -29,7 +29,8 @@ for layer, modules in enumerate([
     # 4 runtime: the loaded model and the package's entry points
     ["model", "__init__", "__main__"],
     # 5 stages above the runtime: check, LaTeX, identification, export
-    ["finite_diff", "reference", "check", "latex", "identify", "export"],
+    ["finite_diff", "reference", "check", "latex", "identify", "identify_data", "consistent",
+     "identify_report", "identify_experiment", "export"],
 ]):
     for module in modules:
         LAYERS[module] = layer
