@@ -112,8 +112,13 @@ def experiment(robot: str = "sawyer", perturbation: Perturbation = Perturbation(
                torque_noise: float = 0.1, position_noise: float = 1e-4, noise_seed: int = 1,
                out: str | Path | None = None, plots: bool = True) -> ExperimentResult:
     """Run the experiment of the module docstring on ``robot`` and write into ``out`` (default a
-    new temporary folder): the descriptions, report.md/json and figures of the identification,
-    and metrics.json."""
+    new temporary folder): the measured data (measured.npz: t, noisy q, noisy tau; the input
+    of ``robot-dyngen identify ROBOT --data out/measured.npz``), the true and identified
+    descriptions, report.md/json and figures of the identification, and metrics.json.
+
+    iterations: of the excitation design; dt [s]: sampling step; torque_noise [N m] and
+    position_noise [rad]: standard deviations of the sensor noise.
+    """
     from .regressor import regressor_functions
     from .robots import read, resolve
     from .identify import identification_model
@@ -130,6 +135,8 @@ def experiment(robot: str = "sawyer", perturbation: Perturbation = Perturbation(
     rng = np.random.default_rng(noise_seed)
     data = MotionData(t, q + rng.normal(scale=position_noise, size=q.shape), None, None,
                       tau_true + rng.normal(scale=torque_noise, size=tau_true.shape), "simulated")
+    folder.mkdir(parents=True, exist_ok=True)
+    np.savez(folder / "measured.npz", t=data.t, q=data.q, tau=data.tau)
     ident = identify_chain(chain, data, friction=True, weights="auto", functions=F)
     source = resolve(robot)
     true_path = write_chain_description(true, source, folder, true.name,
