@@ -135,7 +135,7 @@ def _expression(name: str, coeffs: np.ndarray, names: tuple[str, ...], dependent
             continue
         sign = "-" if c < 0 else "+"
         mag = abs(c)
-        term = names[j] if abs(mag - 1.0) < 1e-12 else f"{mag:.6g}*{names[j]}"
+        term = names[j] if abs(mag - 1.0) < 1e-9 else f"{mag:.6g}*{names[j]}"
         text += f" {sign} {term}"
     return text
 

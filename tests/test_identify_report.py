@@ -223,3 +223,17 @@ def test_experiment_small(tmp_path):
     assert generator.read(res.identified_description).n == 7
     assert generator.read(res.true_description).links[-1].mass == pytest.approx(res.true.links[-1].mass)
     assert (tmp_path / "metrics.json").is_file()
+
+
+def test_without_friction_keeps_the_description_joint_parameters():
+    """--no-friction: the rigid-body parameters are fitted to tau minus the description's joint
+    torques, and the identified chain keeps the description's armature and friction (PUMA's)."""
+    from generator.parameters import chain_with_parameters
+    chain, model, true, exc = setup("puma560")
+    rigid_true = chain_with_parameters(chain, standard_parameters(true)[:10 * chain.n])
+    assert rigid_true.joints == chain.joints
+    t, q, qd, qdd, tau = simulate(rigid_true, exc)
+    ident = identify_chain(chain, MotionData(t, q, qd, qdd, tau), friction=False)
+    assert ident.chain.joints == chain.joints and ident.model.base.friction is False
+    rms = np.sqrt(np.mean((tau - inverse_dynamics(ident.chain, q, qd, qdd)) ** 2, axis=0))
+    assert np.all(rms < 1.25 * SIGMA), rms

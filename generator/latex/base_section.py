@@ -47,7 +47,7 @@ def expression_tex(row: np.ndarray, names: tuple[str, ...], kept: int) -> str:
     for k, j in enumerate(order):
         c = float(row[j])
         mag = abs(c)
-        term = parameter_tex(names[j]) if abs(mag - 1.0) < 1e-12 else f"{_number(mag)}\\, {parameter_tex(names[j])}"
+        term = parameter_tex(names[j]) if abs(mag - 1.0) < 1e-9 else f"{_number(mag)}\\, {parameter_tex(names[j])}"
         sign = "-" if c < 0 else ("+" if k else "")
         parts.append(f"{sign} {term}".strip())
     lines = [" ".join(parts[i:i + TERMS_PER_LINE]) for i in range(0, len(parts), TERMS_PER_LINE)]
