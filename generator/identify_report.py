@@ -33,7 +33,7 @@ from .description import Chain
 from .identify import (DataError, IdentificationModel, IdentificationResult, identification_model,
                        least_squares, prepare_data)
 from .identify_data import MotionData, read_data
-from .parameters import chain_with_parameters, parameter_names, standard_parameters
+from .parameters import chain_with_parameters, standard_parameters
 from .regressor import regressor_functions, stacked
 
 
