@@ -15,7 +15,6 @@ from typing import Iterable, Literal
 import numpy as np
 
 StepKind = Literal["tx", "ty", "tz", "rx", "ry", "rz"]
-STEP_KINDS: tuple[str, ...] = ("tx", "ty", "tz", "rx", "ry", "rz")
 
 # Angles this close to a multiple of pi/2 get exact sine and cosine (0, +1, -1). The float
 # nearest to pi/2 is 6e-17 away from it, so DH tables written with 1.5707963267948966 keep
@@ -102,11 +101,3 @@ def axis_angle_matrix(axis: Iterable[float], angle: float) -> np.ndarray:
     K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
     return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * (K @ K)
 
-
-def inverse(T: np.ndarray) -> np.ndarray:
-    """Inverse of a 4x4 homogeneous transform."""
-    R, p = T[:3, :3], T[:3, 3]
-    out = np.eye(4)
-    out[:3, :3] = R.T
-    out[:3, 3] = -R.T @ p
-    return out
