@@ -67,8 +67,10 @@ def cmd_generate(args: argparse.Namespace) -> int:
 
 def cmd_check(args: argparse.Namespace) -> int:
     from generator.check import check
+    groups = tuple(g for g, on in (("parameters", args.parameters),
+                                   ("derivatives", args.derivatives)) if on)
     report = check(args.robot, base=args.base, tip=args.tip, out=args.out, samples=args.samples,
-                   seed=args.seed, verbose=False)
+                   seed=args.seed, verbose=False, groups=groups)
     print(report.table())
     return 0 if report.passed else 1
 
@@ -307,6 +309,11 @@ def parser() -> argparse.ArgumentParser:
     _robot_args(c, builds)
     c.add_argument("--samples", type=_positive, default=20, help="random states (default 20)")
     c.add_argument("--seed", type=_natural, default=0, help="random seed (default 0)")
+    c.add_argument("--parameters", action="store_true",
+                   help="also check the regressors (generates the parameters group if needed)")
+    c.add_argument("--derivatives", action="store_true",
+                   help="also check the analytic derivatives and step Jacobians against finite "
+                        "differences (generates the derivatives group if needed; minutes for 7 joints)")
     c.set_defaults(func=cmd_check)
     t = sub.add_parser("latex", help="write the derivation as LaTeX (and PDF with pdflatex)",
                        description="Write the derivation of a robot as a LaTeX document "

@@ -103,8 +103,12 @@ def random_states(chain: Chain, samples: int, seed: int) -> list[tuple[np.ndarra
 
 
 def run(model: Any, chain: Chain, samples: int = 20, seed: int = 0,
-        step: float = DEFAULT_STEP) -> CheckReport:
-    """Check a loaded model (generator.model.Model) against its description ``chain``."""
+        step: float = DEFAULT_STEP, groups: tuple[str, ...] = ()) -> CheckReport:
+    """Check a loaded model (generator.model.Model) against its description ``chain``.
+
+    groups: also check the on-demand groups ("parameters", "derivatives"), generating them if
+    needed (GROUP_ROWS).
+    """
     if samples < 1:
         raise ValueError("samples must be >= 1")
     ref = ReferenceModel(chain)
@@ -184,17 +188,81 @@ def run(model: Any, chain: Chain, samples: int = 20, seed: int = 0,
          "consistency"),
         ("forward dynamics", "inverse of inverse dynamics", 1e-9, "consistency"),
     ]
+    for group in groups:
+        GROUP_CHECKS[group](model, states, np.random.default_rng(seed + 2), step, record)
+        spec += GROUP_ROWS[group]
     details = {"M positive definite": f"smallest eigenvalue {eig_min:.3g}"}
     rows = tuple(CheckRow(name, what, worst[name], tol, details.get(name, ""), evidence)
                  for name, what, tol, evidence in spec if name in worst)
     return CheckReport(chain.name, samples, seed, step, rows)
 
 
+def _parameter_rows(model: Any, states: list, rng: np.random.Generator, step: float,
+                    record: Callable[[str, float], None]) -> None:
+    pi = model.parameters
+    base = model.base_parameters
+    for q, qd in states:
+        qdd, v, a = (rng.uniform(-1, 1, model.n) for _ in range(3))
+        joints = joint_law.joint_torque(qdd, qd, model.armature, model.viscous, model.coulomb, np.sign)
+        Y = model.regressor(q, qd, qdd)
+        record("regressor", relative_error(Y @ pi, model.inverse_dynamics(q, qd, qdd) - joints))
+        record("Slotine-Li regressor", relative_error(model.regressor_slotine_li(q, qd, v, a) @ pi,
+                                                      model.M(q) @ a + model.C(q, qd) @ v + model.G(q)))
+        record("base regressor", relative_error(model.base_regressor(q, qd, qdd) @ base.values, Y @ pi))
+
+
+def _derivative_rows(model: Any, states: list, rng: np.random.Generator, step: float,
+                     record: Callable[[str, float], None]) -> None:
+    """Finite differences of the emitted dynamics. Velocities are kept away from zero, so that no
+    difference (nor an integrator step) crosses the jump of the Coulomb term, whose derivative is
+    zero wherever it is defined."""
+    n = model.n
+    for q, qd in states:
+        qd = np.where(np.abs(qd) < 0.5, np.where(qd < 0, -0.5, 0.5), qd)
+        qdd, tau = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n)
+        dq, dqd = model.inverse_dynamics_derivatives(q, qd, qdd)
+        record("inverse dynamics derivatives",
+               max(relative_error(dq, jacobian(lambda x: model.inverse_dynamics(x, qd, qdd), q, step)),
+                   relative_error(dqd, jacobian(lambda x: model.inverse_dynamics(q, x, qdd), qd, step))))
+        fq, fqd, minv = model.forward_dynamics_derivatives(q, qd, tau)
+        record("forward dynamics derivatives",
+               max(relative_error(fq, jacobian(lambda x: model.forward_dynamics(x, qd, tau), q, step)),
+                   relative_error(fqd, jacobian(lambda x: model.forward_dynamics(q, x, tau), qd, step)),
+                   relative_error(minv, np.linalg.inv(model.M(q) + np.diag(model.armature)))))
+        dt, x = 1e-3, np.concatenate([q, qd])
+        for method in ("rk4", "semi_implicit_euler"):
+            A, B = model.step_jacobians(q, qd, tau, dt, method)
+
+            def state(x_: np.ndarray, u: np.ndarray = tau) -> np.ndarray:
+                return np.concatenate(model.step(x_[:n], x_[n:], u, dt, method))
+
+            record("step Jacobians", max(relative_error(A, jacobian(state, x, step)),
+                                         relative_error(B, jacobian(lambda u: state(x, u), tau, step))))
+
+
+GROUP_CHECKS = {"parameters": _parameter_rows, "derivatives": _derivative_rows}
+GROUP_ROWS: dict[str, list[tuple[str, str, float, str]]] = {
+    "parameters": [
+        ("regressor", "Y pi vs inverse dynamics minus the joint law", 1e-10, "consistency"),
+        ("Slotine-Li regressor", "Y(q, qd, v, a) pi vs M a + C v + G", 1e-10, "consistency"),
+        ("base regressor", "Y_b pi_b vs Y pi", 1e-9, "consistency"),
+    ],
+    "derivatives": [
+        ("inverse dynamics derivatives", "differences of inverse dynamics in q, qd", 1e-7,
+         "consistency"),
+        ("forward dynamics derivatives", "differences of forward dynamics; inverse of M", 1e-7,
+         "consistency"),
+        ("step Jacobians", "differences of step (RK4, semi-implicit Euler)", 1e-7, "consistency"),
+    ],
+}
+
+
 def check(robot: str | Path, base: str | None = None, tip: str | None = None,
           out: str | Path | None = None, samples: int = 20, seed: int = 0,
-          verbose: bool = True) -> CheckReport:
-    """Generate (or reuse) ``robot`` and check it."""
+          verbose: bool = True, groups: tuple[str, ...] = ()) -> CheckReport:
+    """Generate (or reuse) ``robot`` and check it (and the function ``groups`` asked for)."""
     from .build import generate
     from .model import Model
     result = generate(robot, base=base, tip=tip, out=out, verbose=verbose)
-    return run(Model(result.folder), result.chain, samples=samples, seed=seed)
+    return run(Model(result.folder, verbose=verbose), result.chain, samples=samples, seed=seed,
+               groups=groups)

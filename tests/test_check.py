@@ -56,3 +56,25 @@ def test_check_passes_on_a_single_joint_robot(models):
     assert model.M.batch([[0.3], [0.4]]).shape == (2, 1, 1)
     report = run(model, generator.read(path), samples=4)
     assert report.passed, report.table()
+
+
+@pytest.mark.parametrize("robot", ["planar2", "puma560"])
+def test_check_of_the_groups_passes(robot, models):
+    report = run(models(robot), generator.read(robot), samples=4,
+                 groups=("parameters", "derivatives"))
+    assert report.passed, report.table()
+    assert {"regressor", "Slotine-Li regressor", "base regressor", "inverse dynamics derivatives",
+            "forward dynamics derivatives", "step Jacobians"} <= {r.name for r in report.rows}
+
+
+@pytest.mark.parametrize("name, fn, failing", [
+    ("regressor", lambda Y, *a: Y * 1.001, {"regressor", "base regressor"}),
+    ("inverse_dynamics_derivatives", lambda d, *a: (d[0], 1.01 * d[1]), {"inverse dynamics derivatives"}),
+    ("forward_dynamics_derivatives", lambda d, *a: (d[0].T, d[1], d[2]), {"forward dynamics derivatives"}),
+    ("step_jacobians", lambda ab, *a: (ab[0] + 1e-5, ab[1]), {"step Jacobians"}),
+])
+def test_check_catches_wrong_group_functions(name, fn, failing, models):
+    report = run(Perturbed(models("planar2"), name, fn), generator.read("planar2"), samples=3,
+                 groups=("parameters", "derivatives"))
+    failed = {r.name for r in report.rows if not r.passed}
+    assert failing <= failed, report.table()
