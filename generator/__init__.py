@@ -64,11 +64,13 @@ def load(robot: str | Path, base: str | None = None, tip: str | None = None,
     package_paths: NAME -> folder for a xacro file's $(find NAME) and package://NAME;
     xacro: expand the file with xacro whatever its suffix.
     """
-    from .build import cached_build, generate as _generate
+    from .build import Progress, cached_build, generate as _generate
     from .model import Model
     folder = None
     if base is None and tip is None and not package_paths and not xacro:
         folder = cached_build(robot, out, inertia_check)      # no parsing when up to date
+        if folder is not None:
+            Progress(folder.name, verbose)(f"up to date: {folder}")
     if folder is None:
         folder = _generate(robot, base=base, tip=tip, out=out, verbose=verbose,
                            inertia_check=inertia_check, package_paths=package_paths,
