@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..adaptive import AdaptiveComputedTorque
 from ..base import Controller, ControllerError, RobotModel, require_model
 from ..computed_torque import ComputedTorque
 from ..ik import joint_trajectory_from_task
@@ -20,7 +21,7 @@ from ..trajectories import Circle, JointTrajectory, Line, Quintic, TaskTrajector
 from ..workspace_velocity import WorkspaceVelocity
 from .poses import home_configuration
 
-__all__ = ["Gains", "CONTROLLERS", "VARIANTS", "CONTROLLER_CLASSES", "make_controller", "TRAJECTORIES",
+__all__ = ["Gains", "CONTROLLERS", "VARIANTS", "PERIODIC", "ADAPTATION_DEFAULT", "CONTROLLER_CLASSES", "make_controller", "TRAJECTORIES",
            "make_trajectory", "make_reference"]
 
 Gain = float | Sequence[float] | np.ndarray | None
@@ -30,11 +31,13 @@ Gain = float | Sequence[float] | np.ndarray | None
 class Gains:
     """Gains that override a controller's defaults: a scalar, a vector (per joint for joint-space
     controllers, per task row for task-space ones) or a matrix; None keeps the default.
-    frame: the workspace velocity controller's error frame ("tip", "spatial", "body")."""
+    frame: the workspace velocity controller's error frame ("tip", "spatial", "body").
+    adaptation: adaptive_computed_torque's Gamma^-1 (see AdaptiveComputedTorque)."""
 
     Kp: Gain = None
     Kv: Gain = None
     frame: str | None = None
+    adaptation: Gain = None
 
 
 def _pick(value: Gain, default: Gain) -> Gain:
@@ -69,6 +72,31 @@ def _feedforward(r: RobotModel, q0: np.ndarray, g: Gains) -> Controller:
 
 Factory = Callable[[RobotModel, np.ndarray, Gains], Controller]
 
+# Gamma^-1 of adaptive_computed_torque per parameter kind (m, mx, my, mz, then the six inertia
+# terms): on Sawyer's circle with a 1 kg payload at 1 kHz, 2x this still converges and 6x
+# diverges (the explicit-Euler update is then unstable); see README "Adaptive computed torque".
+ADAPTATION_DEFAULT = (5.0, 5.0, 5.0, 5.0, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5)
+
+
+def _inertia_shaped(r: RobotModel, q0: np.ndarray, k: Gain) -> np.ndarray:
+    """S M(q0) S with S = diag(sqrt(k)) [N m s/rad] for a rate k [1/s] (scalar or per joint):
+    k M(q0) for a scalar, so every joint's velocity error decays at about k whatever its inertia."""
+    M0 = np.asarray(r.M(q0), dtype=float) + np.diag(np.asarray(r.armature, dtype=float))
+    kk = np.asarray(k, dtype=float)
+    kk = np.full(r.n, float(kk)) if kk.ndim == 0 else kk
+    if kk.shape != (r.n,) or np.any(~np.isfinite(kk)) or np.any(kk <= 0):
+        raise ControllerError(f"adaptive_computed_torque: --kv is a rate [1/s] per joint (K_D = k M(q0)), "
+                              f"a positive number or {r.n} of them, got {k!r}")
+    S = np.diag(np.sqrt(kk))
+    return S @ (0.5 * (M0 + M0.T)) @ S
+
+
+def _adaptive(r: RobotModel, q0: np.ndarray, g: Gains, rate: float) -> Controller:
+    # Lambda = 20 /s and K_D = 20 M(q0): with exact parameters the same error dynamics as
+    # computed_torque's Kp = 400, Kv = 40 near q0 (Kp = k Lambda, Kv = k + Lambda).
+    return AdaptiveComputedTorque(r, Lambda=_pick(g.Kp, 20.0), K_D=_inertia_shaped(r, q0, _pick(g.Kv, 20.0)),
+                                  adaptation=_pick(g.adaptation, ADAPTATION_DEFAULT), period=1.0 / rate)
+
 # Natural frequency 20 rad/s for the torque controllers (Kp = 400 /s^2, Kv = 40 /s, critically
 # damped), 10 /s for the velocity controllers' pose feedback.
 CONTROLLERS: dict[str, Factory] = {
@@ -93,11 +121,18 @@ CONTROLLERS: dict[str, Factory] = {
     "workspace_velocity": _workspace,
 }
 
-# Variants that run only when named (``--controllers``): not part of the default comparison.
+# Controllers whose factory also needs the control rate [Hz] (they integrate a state per tick).
+PERIODIC: dict[str, Callable[[RobotModel, np.ndarray, Gains, float], Controller]] = {
+    # tau = Y(q, qd, v, a) pi_hat + K_D r, d pi_hat/dt = Gamma^-1 Y^T r (Slotine-Li)
+    "adaptive_computed_torque": _adaptive,
+}
+
+# Controllers that run only when named (``--controllers``): not part of the default comparison.
 VARIANTS: dict[str, Factory] = {
     # The MLS form with e = q_d - q kept and -Kv edot - Kp e applied literally: positive feedback.
     "computed_torque_as_printed": lambda r, q0, g: ComputedTorque(r, Kp=_pick(g.Kp, 400.0), Kv=_pick(g.Kv, 40.0),
                                                                   coriolis="desired", sign="as_printed"),
+    **{name: (lambda r, q0, g, _f=f: _f(r, q0, g, 1000.0)) for name, f in PERIODIC.items()},
 }
 
 # The class and arguments behind each name, for the documentation.
@@ -111,22 +146,32 @@ CONTROLLER_CLASSES: dict[str, str] = {
     "joint_velocity_ff": "FeedforwardJointVelocity(robot)",
     "workspace_velocity": "WorkspaceVelocity(robot, Kp, posture_gain, q_rest, frame)",
     "computed_torque_as_printed": 'ComputedTorque(robot, Kp, Kv, coriolis="desired", sign="as_printed")',
+    "adaptive_computed_torque": "AdaptiveComputedTorque(robot, Lambda, K_D, adaptation, period)",
 }
 
 
-def make_controller(name: str, robot: RobotModel, q0: np.ndarray | None = None, gains: Gains = Gains()) -> Controller:
+def make_controller(name: str, robot: RobotModel, q0: np.ndarray | None = None, gains: Gains = Gains(),
+                    rate: float = 1000.0) -> Controller:
     """The controller called ``name`` (of :data:`CONTROLLERS` or :data:`VARIANTS`) for ``robot``.
 
     q0: the start configuration (default :func:`home_configuration`): the posture the
     redundant task-space controllers pull their self-motion to, and the pose whose inertia
-    shapes the PD gains. gains: overrides of the default gains.
+    shapes the PD gains. gains: overrides of the default gains. rate: the control rate [Hz]
+    the controller will be called at (used by the stateful ones of :data:`PERIODIC`).
     """
     factory = CONTROLLERS.get(name) or VARIANTS.get(name)
     if factory is None:
         raise ControllerError(f"unknown controller {name!r}; known: {', '.join([*CONTROLLERS, *VARIANTS])}")
     if gains.frame is not None and name != "workspace_velocity":
         raise ControllerError(f"the error frame applies to workspace_velocity only, not to {name}")
-    return factory(robot, home_configuration(robot) if q0 is None else np.asarray(q0, dtype=float), gains)
+    if gains.adaptation is not None and name not in PERIODIC:
+        raise ControllerError(f"an adaptation gain applies to {', '.join(PERIODIC)} only, not to {name}")
+    if not (rate > 0 and np.isfinite(rate)):
+        raise ControllerError(f"rate: expected a positive control rate [Hz], got {rate}")
+    start = home_configuration(robot) if q0 is None else np.asarray(q0, dtype=float)
+    if name in PERIODIC:
+        return PERIODIC[name](robot, start, gains, float(rate))
+    return factory(robot, start, gains)
 
 
 TRAJECTORIES: tuple[str, ...] = ("line", "circle", "triangle", "square", "arbitrary", "quintic", "trapezoidal")

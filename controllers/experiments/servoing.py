@@ -70,7 +70,7 @@ def run_servo(robot: RobotModel, controllers: Sequence[str] | None = None, optio
     course = marker_course(np.asarray(robot.fk(q0)), segment_time=segment_time)
     runs = []
     for name in controllers or list(CONTROLLERS):
-        ctrl = make_controller(name, robot, q0, (gains or {}).get(name, Gains()))
+        ctrl = make_controller(name, robot, q0, (gains or {}).get(name, Gains()), rate=options.rate)
         ref = CameraReference(robot, course, q0, camera_rate=camera_rate, noise=noise, seed=seed)
         if progress is not None:
             print(f"{robot.name}: servo with {name} ({course.duration + 1.0:.1f} s)", file=progress)

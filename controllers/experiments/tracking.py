@@ -58,7 +58,7 @@ def run_tracking(robot: RobotModel, controller: str, trajectory: str, options: P
     """
     require_model(robot)
     q0 = home_configuration(robot) if q0 is None else np.asarray(q0, dtype=float)
-    ctrl = make_controller(controller, robot, q0, gains)
+    ctrl = make_controller(controller, robot, q0, gains, rate=options.rate)
     if reference is None:
         traj = make_trajectory(trajectory, robot, q0, time_scale)
         reference = make_reference(robot, traj, q0, options.rate)
