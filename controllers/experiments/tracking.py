@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TextIO
 
 import numpy as np
 
-from ..base import RobotModel, require_model
+from ..base import Controller, RobotModel, require_model
 from ..references import ReferenceSource
 from ..simulation import PlantOptions, SimulationResult, simulate
 from .metrics import tracking_metrics
@@ -23,7 +23,8 @@ DIVERGENCE_LIMIT = 1.0
 
 @dataclass(frozen=True)
 class TrackingRun:
-    """One controller on one trajectory: the logged run and its metrics."""
+    """One controller on one trajectory: the logged run and its metrics. ``controller_object``
+    is the controller after the run (for a stateful one, e.g. its parameter estimates)."""
 
     robot: str
     controller: str
@@ -31,6 +32,7 @@ class TrackingRun:
     space: str
     result: SimulationResult
     metrics: dict[str, object]
+    controller_object: Controller | None = field(default=None, compare=False, repr=False)
 
     def title(self) -> str:
         """robot, controller, trajectory and the plant options, for figure titles."""
@@ -67,7 +69,7 @@ def run_tracking(robot: RobotModel, controller: str, trajectory: str, options: P
               file=progress)
     res = simulate(robot, ctrl, reference, q0, duration=reference.duration + 1.0, options=options, progress=progress,
                    divergence_limit=DIVERGENCE_LIMIT)
-    return TrackingRun(robot.name, controller, trajectory, ctrl.space, res, tracking_metrics(res))
+    return TrackingRun(robot.name, controller, trajectory, ctrl.space, res, tracking_metrics(res), ctrl)
 
 
 def run_comparison(robot: RobotModel, trajectory: str, controllers: Sequence[str] | None = None,
