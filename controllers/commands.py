@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from .base import ControllerError
-from .simulation import VELOCITY_LOOPS, PlantOptions
+from .simulation import PLANTS, VELOCITY_LOOPS, PlantOptions
 
 __all__ = ["add_commands"]
 
@@ -92,6 +92,9 @@ def _run_arguments(p: argparse.ArgumentParser, trajectory: bool = True) -> None:
         g.add_argument("--q0", help="start configuration [rad], comma-separated, e.g. --q0=-0.4,1.6 "
                                     "(default: the robot's home pose)")
     g = p.add_argument_group("simulated arm")
+    g.add_argument("--plant", choices=PLANTS, default="builtin",
+                   help="'builtin' (the generated dynamics, RK4) or 'mujoco' (MuJoCo on the robot's URDF; "
+                        "optional extra: pip install robot-dyngen[mujoco])")
     g.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
     g.add_argument("--substeps", type=int, default=1, help="RK4 (and inner velocity loop) steps per control period")
     g.add_argument("--payload", type=float, default=0.0, help="unmodelled tip payload [kg] (default 0)")
@@ -121,7 +124,8 @@ def _options(args: argparse.Namespace) -> PlantOptions:
                         command_delay=args.command_delay, measurement_delay=args.measurement_delay,
                         q_noise=args.q_noise, qd_noise=args.qd_noise, velocity_loop=args.velocity_loop,
                         velocity_bandwidth=args.velocity_bandwidth, velocity_lag=args.velocity_lag,
-                        torque_limits=not args.no_torque_limits, seed=args.seed, plant_model=args.plant_model)
+                        torque_limits=not args.no_torque_limits, seed=args.seed, plant_model=args.plant_model,
+                        plant=args.plant)
 
 
 def _numbers(text: str | None, flag: str) -> float | np.ndarray | None:

@@ -8,6 +8,10 @@ payload, friction, model errors and torque limits act on them as on a real arm i
 mode; the kinematic loop (``velocity_loop="ideal"``, the joint velocity follows the command at
 once or through a first-order lag) remains for studying the controllers' kinematics alone.
 
+``plant="mujoco"`` (``--plant mujoco``, optional extra) replaces the rigid-body arm by MuJoCo's
+simulation of the robot's URDF (:mod:`controllers.mujoco_plant`): physics the generator did
+not write, with the same options.
+
 What the plant does and the controller's model does not know (every one off by default):
 a tip payload, a scaling of the rigid-body dynamics (``model_error``), extra joint friction,
 a torque-command delay and a measurement delay in ticks, sensor noise, and limits.
@@ -27,9 +31,10 @@ from .base import Controller, ControllerError, RobotModel, require_model
 from .references import ReferenceSource
 
 __all__ = ["SimulationError", "PlantOptions", "SimulationResult", "simulate", "TorquePlant", "VelocityLoop",
-           "VELOCITY_LOOPS"]
+           "VELOCITY_LOOPS", "PLANTS"]
 
 VELOCITY_LOOPS = ("arm", "ideal")
+PLANTS = ("builtin", "mujoco")
 INNER_RATE = 1000.0  # [Hz] the inner velocity loop runs at least this fast, whatever the control rate
 
 
@@ -59,6 +64,9 @@ class PlantOptions:
     velocity_loop: "arm" (an inner PI joint-velocity loop on the rigid-body plant, closed-loop
     bandwidth ``velocity_bandwidth`` [Hz]) or "ideal" (joint velocity = command, or a first
     order lag of time constant ``velocity_lag`` [s]); only velocity controllers use it.
+    plant: "builtin" (the generated dynamics integrated with RK4, :class:`TorquePlant`) or
+    "mujoco" (MuJoCo on the robot's URDF with its RK4, :class:`controllers.mujoco_plant.MujocoPlant`;
+    needs the optional mujoco package). The kinematic velocity loop has no plant and ignores it.
     """
 
     rate: float = 1000.0
@@ -78,6 +86,7 @@ class PlantOptions:
     velocity_bandwidth: float = 10.0
     velocity_lag: float = 0.0
     plant_model: str | None = None
+    plant: str = "builtin"
 
     def __post_init__(self) -> None:
         for name in ("rate", "velocity_bandwidth"):
@@ -98,6 +107,8 @@ class PlantOptions:
                 raise SimulationError(f"{name}: expected a finite number >= 0, got {v}")
         if self.model_error >= 1.0:
             raise SimulationError(f"model_error: expected a fraction < 1, got {self.model_error}")
+        if self.plant not in PLANTS:
+            raise SimulationError(f"plant: expected one of {', '.join(PLANTS)}, got {self.plant!r}")
         if self.velocity_loop not in VELOCITY_LOOPS:
             raise SimulationError(f"velocity_loop: expected one of {', '.join(VELOCITY_LOOPS)}, got {self.velocity_loop!r}")
         if self.velocity_lag > 0 and self.velocity_loop != "ideal":
@@ -117,7 +128,7 @@ class PlantOptions:
     def describe(self, output: str | None = None) -> str:
         """A short line for figure and table titles: the options that differ from an exact,
         ideal plant. ``output`` ("torque"/"velocity") adds the velocity loop when it applies."""
-        parts = [f"{self.rate:g} Hz"]
+        parts = [f"{self.rate:g} Hz"] + (["MuJoCo plant"] if self.plant == "mujoco" else [])
         if output != "torque":
             parts.append(f"velocity loop {self.velocity_bandwidth:g} Hz" if self.velocity_loop == "arm"
                          else ("ideal velocity loop" + (f", lag {self.velocity_lag:g} s" if self.velocity_lag else "")))
@@ -312,8 +323,6 @@ class _Arm:
         self.torque = output == "torque"
         self.kinematic = not self.torque and options.velocity_loop == "ideal"
         self.dt = 1.0 / options.rate
-        self.plant = TorquePlant(self.robot, options.payload, options.model_scale(), options.viscous_error,
-                                 options.coulomb_error)
         effort = _limit(self.robot.effort_limit, n)
         clip = options.torque_limits and bool(np.any(np.isfinite(effort)))
         self.loop = None if self.torque or self.kinematic else VelocityLoop(robot, q0, options.velocity_bandwidth,
@@ -321,6 +330,14 @@ class _Arm:
         # Integration steps per tick: the substeps, and for the inner loop at least INNER_RATE.
         self.steps = options.substeps if self.loop is None else max(options.substeps,
                                                                     math.ceil(INNER_RATE / options.rate - 1e-9))
+        if options.plant == "mujoco" and not self.kinematic:
+            from .mujoco_plant import MujocoPlant
+
+            self.plant = MujocoPlant(self.robot, self.dt / self.steps, options.payload, options.model_scale(),
+                                     options.viscous_error, options.coulomb_error)
+        else:
+            self.plant = TorquePlant(self.robot, options.payload, options.model_scale(), options.viscous_error,
+                                     options.coulomb_error)
         self.lag = options.velocity_lag
         self.decay = math.exp(-self.dt / self.lag) if self.lag > 0 else 0.0
 

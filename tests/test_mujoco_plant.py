@@ -1,0 +1,105 @@
+"""--plant mujoco: MuJoCo's own model of the URDF against the generated dynamics, and the closed
+loop on both plants. Skipped without the optional mujoco package (except the missing-package
+message)."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+import pytest
+
+from controllers.experiments import run_tracking
+from controllers.mujoco_plant import MujocoPlantError
+from controllers.simulation import PlantOptions, TorquePlant
+
+try:
+    import mujoco  # noqa: F401
+    HAVE_MUJOCO = True
+except ImportError:
+    HAVE_MUJOCO = False
+needs_mujoco = pytest.mark.skipif(not HAVE_MUJOCO, reason="the optional mujoco package is not installed")
+
+
+@needs_mujoco
+@pytest.mark.parametrize("robot, origin", [("sawyer", "source"), ("planar2", "exported")])
+@pytest.mark.parametrize("payload", [0.0, 0.7])
+def test_accelerations_agree_with_generated_dynamics(models, robot, origin, payload):
+    """MuJoCo's forward dynamics of the URDF (the source file for Sawyer, with meshes stripped and
+    fixed links kept; the exported chain for the DH arm) equal the generated ones at random states,
+    and MuJoCo's tip pose equals the generated fk. The payload's 1e-12 kg m^2 inertia (MuJoCo
+    needs one) is the only difference from the built-in point mass: measured 2.6e-9 relative."""
+    from controllers.mujoco_plant import MujocoPlant
+
+    r = models(robot)
+    mj, builtin = MujocoPlant(r, 1e-3, payload=payload), TorquePlant(r, payload=payload)
+    assert mj.origin == origin
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        q, qd, tau = rng.uniform(-1.5, 1.5, r.n), rng.uniform(-1, 1, r.n), rng.uniform(-10, 10, r.n)
+        a_mj, a_gen = mj.accel(q, qd, tau), builtin.accel(q, qd, tau)
+        np.testing.assert_allclose(a_mj, a_gen, rtol=0, atol=1e-8 * np.max(np.abs(a_gen)))
+        np.testing.assert_allclose(mj.tip_pose(q), r.fk(q), atol=1e-12)
+
+
+@needs_mujoco
+def test_model_error_and_friction_reach_mujoco(models):
+    """--model-error scales MuJoCo's masses and inertias like the built-in plant's dynamics, and
+    extra viscous friction becomes MuJoCo's joint damping."""
+    from controllers.mujoco_plant import MujocoPlant
+
+    r = models("sawyer")
+    mj, builtin = MujocoPlant(r, 1e-3, scale=1.15, extra_viscous=0.3), TorquePlant(r, scale=1.15, extra_viscous=0.3)
+    q, qd, tau = np.linspace(-0.5, 0.7, 7), np.linspace(0.4, -0.3, 7), np.linspace(3.0, -2.0, 7)
+    np.testing.assert_allclose(mj.accel(q, qd, tau), builtin.accel(q, qd, tau), rtol=1e-9, atol=1e-9)
+
+
+@needs_mujoco
+@pytest.mark.parametrize("payload", [0.0, 1.0])
+def test_closed_loop_agrees_with_builtin_plant(models, payload):
+    """computed_torque on Sawyer's circle (sped up to 2 s, plus 1 s hold, 1 kHz) on both plants:
+    the same joint trajectories and tip errors (the 1 kg payload case has a 6 mm error)."""
+    r = models("sawyer")
+    runs = {p: run_tracking(r, "computed_torque", "circle", PlantOptions(payload=payload, plant=p), time_scale=0.2)
+            for p in ("builtin", "mujoco")}
+    a, b = runs["builtin"].result, runs["mujoco"].result
+    np.testing.assert_allclose(b.q, a.q, atol=1e-9)
+    err = {p: np.linalg.norm(x.result.pose[:, :3, 3] - x.result.pose_desired[:, :3, 3], axis=1) for p, x in runs.items()}
+    np.testing.assert_allclose(err["mujoco"], err["builtin"], rtol=0, atol=1e-8)
+    if payload:
+        assert err["builtin"].max() > 1e-3    # a real error to agree on
+    assert runs["mujoco"].summary()["plant"]["plant"] == "mujoco"
+    assert "MuJoCo plant" in runs["mujoco"].title()
+
+
+@needs_mujoco
+def test_velocity_controller_on_mujoco(models):
+    """The inner velocity loop drives MuJoCo too (payload felt, then removed by the feedback)."""
+    r = models("planar2")
+    opts = {p: PlantOptions(rate=200.0, payload=0.3, plant=p) for p in ("builtin", "mujoco")}
+    runs = {p: run_tracking(r, "joint_velocity_pd", "quintic", o) for p, o in opts.items()}
+    np.testing.assert_allclose(runs["mujoco"].result.q, runs["builtin"].result.q, atol=1e-7)
+
+
+@needs_mujoco
+def test_cli_plant_mujoco(tmp_path):
+    import cli
+
+    out = tmp_path / "t"
+    assert cli.main(["track", "planar2", "--controller", "computed_torque", "--trajectory", "quintic", "--rate", "200",
+                     "--plant", "mujoco", "--out", str(out)]) == 0
+    assert json.loads((out / "metrics.json").read_text())["plant"]["plant"] == "mujoco"
+
+
+def test_missing_mujoco_is_a_clear_error(models, monkeypatch):
+    monkeypatch.setitem(sys.modules, "mujoco", None)   # import mujoco now raises ImportError
+    with pytest.raises(MujocoPlantError, match=r"pip install robot-dyngen\[mujoco\]"):
+        run_tracking(models("planar2"), "computed_torque", "quintic", PlantOptions(rate=100.0, plant="mujoco"))
+
+
+def test_unknown_plant():
+    from controllers.simulation import SimulationError
+
+    with pytest.raises(SimulationError, match="plant: expected one of builtin, mujoco"):
+        PlantOptions(plant="bullet")
