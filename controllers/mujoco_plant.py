@@ -132,7 +132,11 @@ class MujocoPlant:
         try:
             m = mujoco.MjModel.from_xml_string(text)
         except ValueError as exc:
-            raise MujocoPlantError(f"{robot.name}: MuJoCo rejects the plant's URDF ({self.origin}): {exc}") from None
+            why = (" (a link inertia breaks the triangle inequality A + B >= C of its principal moments, which "
+                   "no rigid body has; MuJoCo's balanceinertia would change the physics, so fix the description)"
+                   if "A + B >= C" in str(exc) else "")
+            raise MujocoPlantError(f"{robot.name}: MuJoCo rejects the plant's URDF ({self.origin}): "
+                                   f"{str(exc).strip()}{why}") from None
         self.model, self.data, self._mj = m, mujoco.MjData(m), mujoco
         m.opt.timestep = float(timestep)
         m.opt.integrator = mujoco.mjtIntegrator.mjINT_RK4

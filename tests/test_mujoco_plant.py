@@ -10,6 +10,7 @@ import sys
 import numpy as np
 import pytest
 
+from conftest import DATA
 from controllers.experiments import run_tracking
 from controllers.mujoco_plant import MujocoPlantError
 from controllers.simulation import PlantOptions, TorquePlant
@@ -103,3 +104,32 @@ def test_unknown_plant():
 
     with pytest.raises(SimulationError, match="plant: expected one of builtin, mujoco"):
         PlantOptions(plant="bullet")
+
+
+@needs_mujoco
+def test_armature_and_damping_reach_mujoco(models):
+    """tests/data/prismatic_arm.yaml (DH with two prismatic joints: the exported chain) declares
+    armature, viscous and Coulomb friction on its wrist. With MuJoCo's frictionloss (a constraint
+    force, not the sign law) removed and the Coulomb torque added to tau on the built-in side,
+    the two agree: armature and damping are MuJoCo's."""
+    from controllers.mujoco_plant import MujocoPlant
+
+    r = models(DATA / "prismatic_arm.yaml")
+    assert np.any(r.armature) and np.any(r.viscous) and np.any(r.coulomb)
+    mj, builtin = MujocoPlant(r, 1e-3), TorquePlant(r)
+    mj.model.dof_frictionloss[:] = 0.0
+    rng = np.random.default_rng(2)
+    for _ in range(3):
+        q, qd, tau = rng.uniform(-0.5, 0.5, r.n), rng.uniform(-1, 1, r.n), rng.uniform(-20, 20, r.n)
+        expected = builtin.accel(q, qd, tau + r.coulomb * np.sign(qd))
+        np.testing.assert_allclose(mj.accel(q, qd, tau), expected, rtol=0, atol=1e-8 * np.max(np.abs(expected)))
+
+
+@needs_mujoco
+def test_unphysical_inertia_is_a_clear_error(models):
+    """PUMA 560's published link inertias break the triangle inequality, which MuJoCo refuses
+    (balancing them would change the physics): the error says so, naming the robot."""
+    from controllers.mujoco_plant import MujocoPlant
+
+    with pytest.raises(MujocoPlantError, match=r"(?s)puma560: .*triangle inequality"):
+        MujocoPlant(models("puma560"), 1e-3)
