@@ -143,8 +143,10 @@ def plot_adaptation(run: AdaptationRun, path: Path) -> Path:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Command line: ROBOT [--trajectory NAME] [--payload KG] [--rate HZ] [--adaptation G] [--out DIR]."""
+    """Command line: ROBOT [--trajectory NAME] [--payload KG] [--rate HZ] [--plant builtin|mujoco]
+    [--kp LAMBDA] [--kv K] [--adaptation G] [--out DIR]; returns the exit status."""
     from ..commands import _numbers
+    from ..simulation import PLANTS
     from .registry import TRAJECTORIES
 
     p = argparse.ArgumentParser(prog="python -m controllers.experiments.adaptation", description=__doc__.split("\n")[0])
@@ -152,6 +154,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--trajectory", default="circle", choices=list(TRAJECTORIES))
     p.add_argument("--payload", type=float, default=1.0, help="unmodelled tip payload [kg] (default 1)")
     p.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
+    p.add_argument("--plant", choices=PLANTS, default="builtin", help="the simulated arm (default builtin)")
     p.add_argument("--kp", help="Lambda [1/s] (default 20)")
     p.add_argument("--kv", help="K_D rate [1/s], K_D = k M(q0) (default 20)")
     p.add_argument("--adaptation", help="Gamma^-1: a number, 10 per parameter kind or 10 n values")
@@ -164,7 +167,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         robot = generator.load(args.robot)
         gains = Gains(Kp=_numbers(args.kp, "--kp"), Kv=_numbers(args.kv, "--kv"),
                       adaptation=_numbers(args.adaptation, "--adaptation"))
-        run = run_adaptation(robot, args.trajectory, args.payload, PlantOptions(rate=args.rate), gains,
+        run = run_adaptation(robot, args.trajectory, args.payload, PlantOptions(rate=args.rate, plant=args.plant), gains,
                              progress=sys.stderr)
     except generator.GeneratorError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -175,7 +178,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     (out / "metrics.json").write_text(json.dumps(run.summary(), indent=2) + "\n")
     _write_series(out / "series.npz", {r.controller: r.result.series() for r in (run.plain, run.adaptive)}
                   | {"adaptive_computed_torque_estimates": {"t": run.adaptive.result.t, "pi_hat": run.estimates}})
-    print(f"{robot.name}, {args.trajectory}, unmodelled payload {args.payload:g} kg, {args.rate:g} Hz:")
+    print(f"{robot.name}, {args.trajectory}, unmodelled payload {args.payload:g} kg, {args.rate:g} Hz, "
+          f"{args.plant} plant:")
     for r in (run.plain, run.adaptive):
         e = error_summary(r.result)
         print(f"  {r.controller:26s} rms {1000 * e['rms_position_error_all']:.3f} mm, last half "
