@@ -1,15 +1,15 @@
 """An independent plant: the arm simulated by MuJoCo from its URDF (optional extra ``mujoco``).
 
-The generated dynamics are not used: MuJoCo builds its own model from the URDF and integrates
-it with its own RK4 (``mjINT_RK4``) under the applied joint torques. Which URDF:
-
-- a robot described by a URDF (a .urdf file, or a YAML with ``urdf:``): that file, with its
-  <visual> and <collision> elements removed (no meshes are read), every joint that is not one
-  of the chain's made fixed (the generator merges such links at their joints' zero position,
-  and so does this), fixed-joint bodies kept as bodies (``fusestatic="false"``) and inertias
-  taken from <inertial> only (``inertiafromgeom="false"``);
-- any other description (DH tables, MJCF, xacro): the chain exported as URDF
-  (generator.urdf_writer), which holds the merged link inertias.
+The generated dynamics are not used: MuJoCo builds its own model from the robot's URDF (a
+.urdf file, or a YAML with ``urdf:``) and integrates it with its own RK4 (``mjINT_RK4``) under
+the applied joint torques. The URDF is read with its <visual> and <collision> elements removed
+(no meshes are read), every joint that is not one of the chain's made fixed (the generator
+merges such links at their joints' zero position, and so does this), fixed-joint bodies kept
+as bodies (``fusestatic="false"``) and inertias taken from <inertial> only
+(``inertiafromgeom="false"``). Other descriptions (DH tables, MJCF, xacro) are refused with the
+way out: ``python cli.py export ROBOT --urdf --out DIR`` writes the chain as a URDF, which is
+then the robot (the controllers package uses only the generator's public API, which has no
+URDF writer; the gravity of a DH YAML is not a URDF field and becomes the default -z).
 
 MuJoCo's world is the URDF's root frame; gravity is the description's, rotated from the base
 link's frame into the world. Joint armature, viscous damping and Coulomb friction come from the
@@ -51,11 +51,10 @@ def _mujoco() -> Any:
     return mujoco
 
 
-def _description(robot: RobotModel) -> tuple[Any, Path | None]:
-    """The chain of the generated ``robot`` (from its build's manifest) and its URDF file (None
-    when the description is not a plain URDF)."""
+def _description(robot: RobotModel) -> tuple[Any, Path]:
+    """The chain of the generated ``robot`` (from its build's manifest) and its URDF file."""
     import generator
-    from generator.robots import load_yaml
+    import yaml
 
     folder = getattr(robot, "folder", None)
     manifest = Path(folder) / "manifest.json" if folder is not None else None
@@ -67,34 +66,35 @@ def _description(robot: RobotModel) -> tuple[Any, Path | None]:
     if not source.is_file():
         raise MujocoPlantError(f"{robot.name}: the description {source} of this build is gone; regenerate it")
     chain = generator.read(source, base=request.get("base"), tip=request.get("tip"),
+                           inertia_check=request.get("inertia_check"),
                            package_paths=request.get("package_paths") or None, xacro=bool(request.get("xacro")))
     urdf = None
     if chain.kind == "urdf":
         if source.suffix.lower() == ".urdf":
             urdf = source
         elif source.suffix.lower() in (".yaml", ".yml"):
-            entry = load_yaml(source).get("urdf")
+            entry = (yaml.safe_load(source.read_text()) or {}).get("urdf")   # read by generator.read already
             if isinstance(entry, str) and entry.lower().endswith(".urdf"):
                 urdf = (source.parent / entry).resolve()
+    if urdf is None or not urdf.is_file():
+        raise MujocoPlantError(f"{robot.name}: --plant mujoco runs MuJoCo on the robot's URDF, and {source.name} is "
+                               f"not a URDF description ({chain.kind}); write one with `python cli.py export "
+                               f"{source} --urdf --out DIR` and use DIR/{chain.name}.urdf as the robot")
     return chain, urdf
 
 
 def plant_urdf(robot: RobotModel, payload: float = 0.0) -> tuple[str, str, str, str]:
-    """The URDF text MuJoCo loads, its origin ("source" or "exported"), and the base and tip
-    link names in it."""
+    """The URDF text MuJoCo loads, the file it came from, and the base and tip link names in it."""
     chain, path = _description(robot)
-    if path is not None:
+    try:
         root = ET.fromstring(path.read_text())
-        origin, base, tip = "source", chain.base_link, chain.tip_link
-        moving = set(chain.joint_names)
-        for joint in root.iter("joint"):
-            if joint.get("name") not in moving and joint.get("type") != "fixed":
-                joint.set("type", "fixed")
-    else:
-        from generator.urdf_writer import tip_link_name, urdf_text
-
-        root = ET.fromstring(urdf_text(chain))
-        origin, base, tip = "exported", root.find("link").get("name"), tip_link_name(chain)
+    except ET.ParseError as exc:
+        raise MujocoPlantError(f"{path}: not XML MuJoCo can read: {exc}") from None
+    origin, base, tip = str(path), chain.base_link, chain.tip_link
+    moving = set(chain.joint_names)
+    for joint in root.iter("joint"):
+        if joint.get("name") not in moving and joint.get("type") != "fixed":
+            joint.set("type", "fixed")
     for parent in list(root.iter()):
         for child in list(parent):
             if child.tag in ("visual", "collision", "mujoco"):

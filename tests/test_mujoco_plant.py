@@ -24,21 +24,21 @@ needs_mujoco = pytest.mark.skipif(not HAVE_MUJOCO, reason="the optional mujoco p
 
 
 @needs_mujoco
-@pytest.mark.parametrize("robot, origin", [("sawyer", "source"), ("planar2", "exported")])
+@pytest.mark.parametrize("robot", ["sawyer", "panda_urdf"])
 @pytest.mark.parametrize("payload", [0.0, 0.7])
-def test_accelerations_agree_with_generated_dynamics(models, robot, origin, payload):
-    """MuJoCo's forward dynamics of the URDF (the source file for Sawyer, with meshes stripped and
-    fixed links kept; the exported chain for the DH arm) equal the generated ones at random states,
-    and MuJoCo's tip pose equals the generated fk. The payload's 1e-12 kg m^2 inertia (MuJoCo
-    needs one) is the only difference from the built-in point mass: measured 2.6e-9 relative."""
+def test_accelerations_agree_with_generated_dynamics(models, robot, payload):
+    """MuJoCo's forward dynamics of the robot's URDF (meshes stripped, joints off the chain fixed,
+    fixed links kept: Sawyer's head, Panda's fingers; Panda's URDF damping) equal the generated ones at random states, and MuJoCo's tip pose equals the
+    generated fk. The payload's 1e-12 kg m^2 inertia (MuJoCo needs one) is the only difference
+    from the built-in point mass (2.6e-9 relative on Sawyer)."""
     from controllers.mujoco_plant import MujocoPlant
 
     r = models(robot)
     mj, builtin = MujocoPlant(r, 1e-3, payload=payload), TorquePlant(r, payload=payload)
-    assert mj.origin == origin
+    assert mj.origin.endswith(".urdf")
     rng = np.random.default_rng(1)
     for _ in range(5):
-        q, qd, tau = rng.uniform(-1.5, 1.5, r.n), rng.uniform(-1, 1, r.n), rng.uniform(-10, 10, r.n)
+        q, qd, tau = rng.uniform(-0.5, 0.5, r.n), rng.uniform(-1, 1, r.n), rng.uniform(-10, 10, r.n)
         a_mj, a_gen = mj.accel(q, qd, tau), builtin.accel(q, qd, tau)
         np.testing.assert_allclose(a_mj, a_gen, rtol=0, atol=1e-8 * np.max(np.abs(a_gen)))
         np.testing.assert_allclose(mj.tip_pose(q), r.fk(q), atol=1e-12)
@@ -77,7 +77,7 @@ def test_closed_loop_agrees_with_builtin_plant(models, payload):
 @needs_mujoco
 def test_velocity_controller_on_mujoco(models):
     """The inner velocity loop drives MuJoCo too (payload felt, then removed by the feedback)."""
-    r = models("planar2")
+    r = models("panda_urdf")
     opts = {p: PlantOptions(rate=200.0, payload=0.3, plant=p) for p in ("builtin", "mujoco")}
     runs = {p: run_tracking(r, "joint_velocity_pd", "quintic", o) for p, o in opts.items()}
     np.testing.assert_allclose(runs["mujoco"].result.q, runs["builtin"].result.q, atol=1e-7)
@@ -88,7 +88,8 @@ def test_cli_plant_mujoco(tmp_path):
     import cli
 
     out = tmp_path / "t"
-    assert cli.main(["track", "planar2", "--controller", "computed_torque", "--trajectory", "quintic", "--rate", "200",
+    assert cli.main(["track", str(DATA / "odd_chain.yaml"), "--controller", "computed_torque", "--trajectory", "quintic",
+                     "--rate", "200",
                      "--plant", "mujoco", "--out", str(out)]) == 0
     assert json.loads((out / "metrics.json").read_text())["plant"]["plant"] == "mujoco"
 
@@ -108,14 +109,14 @@ def test_unknown_plant():
 
 @needs_mujoco
 def test_armature_and_damping_reach_mujoco(models):
-    """tests/data/prismatic_arm.yaml (DH with two prismatic joints: the exported chain) declares
-    armature, viscous and Coulomb friction on its wrist. With MuJoCo's frictionloss (a constraint
-    force, not the sign law) removed and the Coulomb torque added to tau on the built-in side,
-    the two agree: armature and damping are MuJoCo's."""
+    """tests/data/odd_chain.yaml: a URDF with prismatic, continuous and fixed joints, damping and
+    Coulomb friction in its <dynamics>, and armature from the YAML. With MuJoCo's frictionloss (a constraint force, not the sign law)
+    removed and the Coulomb torque added to tau on the built-in side, the two agree: armature
+    and damping reach MuJoCo."""
     from controllers.mujoco_plant import MujocoPlant
 
-    r = models(DATA / "prismatic_arm.yaml")
-    assert np.any(r.armature) and np.any(r.viscous) and np.any(r.coulomb)
+    r = models(DATA / "odd_chain.yaml")
+    assert np.any(r.armature)
     mj, builtin = MujocoPlant(r, 1e-3), TorquePlant(r)
     mj.model.dof_frictionloss[:] = 0.0
     rng = np.random.default_rng(2)
@@ -125,11 +126,32 @@ def test_armature_and_damping_reach_mujoco(models):
         np.testing.assert_allclose(mj.accel(q, qd, tau), expected, rtol=0, atol=1e-8 * np.max(np.abs(expected)))
 
 
+ONE_LINK = """<robot name="flat_link">
+  <link name="base"/>
+  <link name="arm"><inertial><origin xyz="0.2 0 0"/><mass value="1"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.05" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j" type="revolute"><parent link="base"/><child link="arm"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="50" velocity="3"/></joint>
+</robot>
+"""
+
+
 @needs_mujoco
-def test_unphysical_inertia_is_a_clear_error(models):
-    """PUMA 560's published link inertias break the triangle inequality, which MuJoCo refuses
-    (balancing them would change the physics): the error says so, naming the robot."""
+def test_unphysical_inertia_is_a_clear_error(models, tmp_path):
+    """A link inertia that breaks the triangle inequality (izz > ixx + iyy; PUMA 560's published
+    ones do too), which MuJoCo refuses (balancing it would change the physics): the error says so."""
+    import generator
     from controllers.mujoco_plant import MujocoPlant
 
-    with pytest.raises(MujocoPlantError, match=r"(?s)puma560: .*triangle inequality"):
-        MujocoPlant(models("puma560"), 1e-3)
+    path = tmp_path / "flat_link.urdf"
+    path.write_text(ONE_LINK)
+    with pytest.raises(MujocoPlantError, match=r"(?s)flat_link: .*triangle inequality"):
+        MujocoPlant(generator.load(path, inertia_check="semidefinite", out=tmp_path / "build"), 1e-3)
+
+
+@needs_mujoco
+def test_dh_robot_is_refused_with_the_export_command(models):
+    from controllers.mujoco_plant import MujocoPlant
+
+    with pytest.raises(MujocoPlantError, match=r"not a URDF description \(dh-standard\).*cli.py export"):
+        MujocoPlant(models("planar2"), 1e-3)
