@@ -6,6 +6,7 @@ joint torques [N m] or joint velocities [rad/s] for the measured state and a Ref
 
 from .base import (Controller, ControllerError, GainError, MissingReferenceError, Reference, RobotModel,
                    default_task_rows, gain_matrix)
+from .adaptive import AdaptiveComputedTorque
 from .computed_torque import ComputedTorque
 from .joint_velocity_feedforward import FeedforwardJointVelocity
 from .joint_velocity_pd import JointVelocityPD
@@ -16,6 +17,6 @@ from .workspace_velocity import WorkspaceVelocity
 __all__ = [
     "Controller", "ControllerError", "GainError", "MissingReferenceError", "Reference", "RobotModel",
     "default_task_rows", "gain_matrix",
-    "ComputedTorque", "FeedforwardJointVelocity", "JointVelocityPD", "PDGravity",
+    "AdaptiveComputedTorque", "ComputedTorque", "FeedforwardJointVelocity", "JointVelocityPD", "PDGravity",
     "ResolvedAcceleration", "WorkspaceVelocity",
 ]
