@@ -107,7 +107,7 @@ def test_light_modules_import_nothing_heavy_at_module_level(name: str):
 
 def test_controllers_use_only_the_public_generator_api():
     public = {"generator", "generator.errors", "generator.joint_law", "generator.functions",
-              "generator.model"}
+              "generator.model", "generator.identify_experiment"}   # the last: a documented experiment
     for path in sorted((ROOT / "controllers").rglob("*.py")):
         for target, _ in _imports(path):
             if target.startswith("generator"):
