@@ -142,8 +142,8 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
     coulomb = ca.DM([j.coulomb for j in chain.joints])
     # Newton-Euler terms (the check compares them with M qdd + C qd + G); the joint law adds
     # armature and friction (joint_law.py, the one definition).
-    bias = mat(dyn.bias)
-    tau_id = joint_law.inverse_dynamics(mat(dyn.tau), qdd, qd, armature, viscous, coulomb, ca.sign)
+    bias = mat(dyn.rigid_bias)
+    tau_id = joint_law.inverse_dynamics(mat(dyn.rigid_tau), qdd, qd, armature, viscous, coulomb, ca.sign)
     qdd_fd = _cholesky_solve(M + ca.diag(armature),
                              joint_law.forward_dynamics_rhs(tau, bias, qd, viscous, coulomb, ca.sign))
     outputs: dict[str, tuple[ca.SX, ...]] = {

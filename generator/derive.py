@@ -44,6 +44,9 @@ import sympy as sp
 from .description import Chain, Inertial
 from .parameters import LINK_PARAMETERS, link_parameters
 from .program import Program, ProgramBuilder
+from .recursions import Inertia, JointStep, Transform, cross, dot, force_cross, motion_cross
+from .recursions import bind_symmetric as _sym
+from .recursions import mass_matrix, newton_euler
 from .transforms import Step, quarter_turns, steps_matrix
 
 Mat = sp.ImmutableMatrix
@@ -131,14 +134,6 @@ def rodrigues(axis: tuple[float, float, float], c: sp.Expr, s: sp.Expr) -> sp.Ma
     return (c * sp.eye(3) + s * K + (1 - c) * aaT).applyfunc(sp.expand)
 
 
-def cross(a: sp.Matrix, b: sp.Matrix) -> sp.Matrix:
-    return sp.Matrix([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
-
-
-def dot(a: sp.Matrix, b: sp.Matrix) -> sp.Expr:
-    return sum((x * y for x, y in zip(a, b)), sp.Integer(0))
-
-
 # ---------------------------------------------------------------------------------------------
 # Kinematics
 
@@ -162,22 +157,11 @@ class Kinematics:
     fk: Mat                   # 4x4 tip pose
     J: Mat                    # 6 x n geometric Jacobian, rows [v_tip; w]
     Jdot: Mat                 # dJ/dt along qd
+    trig: tuple[tuple[sp.Expr, sp.Expr], ...] = ()  # (cos q_i, sin q_i); (1, 0) if prismatic
 
     @property
     def n(self) -> int:
         return self.chain.n
-
-
-def motion_cross(a: sp.Matrix, b: sp.Matrix) -> sp.Matrix:
-    """Spatial motion cross product a x b, vectors [w; v]."""
-    wa, va, wb, vb = a[:3, 0], a[3:, 0], b[:3, 0], b[3:, 0]
-    return sp.Matrix.vstack(cross(wa, wb), cross(wa, vb) + cross(va, wb))
-
-
-def force_cross(a: sp.Matrix, f: sp.Matrix) -> sp.Matrix:
-    """Spatial force cross product a x* f, motion a = [w; v], force f = [n; f]."""
-    wa, va, n, fl = a[:3, 0], a[3:, 0], f[:3, 0], f[3:, 0]
-    return sp.Matrix.vstack(cross(wa, n) + cross(va, fl), cross(wa, fl))
 
 
 def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
@@ -191,7 +175,7 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
     pf = _ParamFactory(symbolic)
     b = ProgramBuilder()
     R_prev, p_prev = sp.eye(3), sp.zeros(3, 1)
-    Rs, ps, axes, points, S = [], [], [], [], []
+    Rs, ps, axes, points, S, trig = [], [], [], [], [], []
     for i, joint in enumerate(chain.joints):
         Rf, pfix = fixed_transform(joint.origin, pf)
         R_j = b.let_matrix(R_prev * Rf)
@@ -200,10 +184,12 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
         if joint.kind == "revolute":
             s = b.let(sp.sin(q[i]), f"s{i + 1}")
             c = b.let(sp.cos(q[i]), f"c{i + 1}")
+            trig.append((c, s))
             Rq = rodrigues(joint.axis, c, s)
             local_R = (Rq * Rpost).applyfunc(sp.expand)
             local_p = (Rq * ppost).applyfunc(sp.expand)
         else:
+            trig.append((sp.Integer(1), sp.Integer(0)))
             local_R = Rpost
             local_p = sp.Matrix([exact(a) for a in joint.axis]) * q[i] + ppost
         R_k = b.let_matrix((R_j * local_R).applyfunc(sp.expand))
@@ -242,7 +228,7 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
     params = Parameters(symbolic, tuple(pf.values.items()))
     return Kinematics(chain, params, q, qd, b.freeze(), tuple(Rs), tuple(ps), tuple(axes),
                       tuple(points), tuple(S), tuple(V), tuple(Sdot), Mat(fk), Mat(Jm),
-                      Mat(sp.Matrix.hstack(*dcols)))
+                      Mat(sp.Matrix.hstack(*dcols)), tuple(trig))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -251,173 +237,206 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
 
 @dataclass(frozen=True)
 class Dynamics:
-    """M, C and G (and each link's energies) over the same program as the kinematics."""
+    """M, C, G, the rigid-body inverse dynamics and each link's energies, over the program of
+    the kinematics."""
 
     kinematics: Kinematics
     parameters: Parameters
     program: Program
-    M: Mat
-    C: Mat
-    G: Mat
+    M: Mat                        # mass matrix (n x n) [kg m^2, kg m, kg], composite rigid bodies
+    C: Mat                        # Coriolis matrix (n x n), Christoffel form
+    G: Mat                        # gravity torques (n x 1) [N m or N]
     com: tuple[Mat, ...]          # centre of mass of each link in the base frame [m]
     kinetic: tuple[sp.Expr, ...]  # T_k = 1/2 V_k . I_k V_k  [J]
     potential: tuple[sp.Expr, ...]  # V_k = -m_k g . c_k  [J]
     gravity: Mat                  # gravity vector in the base frame [m/s^2]
-    qdd: tuple[sp.Symbol, ...] = ()   # joint accelerations of the Newton-Euler terms
-    tau: Mat | None = None        # rigid-body inverse dynamics M qdd + C qd + G (Newton-Euler)
-    bias: Mat | None = None       # C qd + G by Newton-Euler (tau at qdd = 0)
+    qdd: tuple[sp.Symbol, ...]    # joint accelerations of rigid_tau
+    rigid_tau: Mat                # rigid-body M qdd + C qd + G (n x 1) by Newton-Euler; no
+                                  # armature or friction (joint_law.py adds them)
+    rigid_bias: Mat               # rigid-body C qd + G (n x 1), rigid_tau at qdd = 0
 
 
-class _SpatialInertia:
-    """World-frame spatial inertia (m, h = m c, Ibar about the origin), applied to motions."""
+@dataclass(frozen=True)
+class _WorldBody:
+    """One link in base-frame coordinates: its spatial inertia, the rate of change of that
+    inertia (a zero-mass spatial inertia), its momentum I_k V_k, centre of mass, energies."""
 
-    def __init__(self, m: sp.Expr, h: sp.Matrix, Ibar: sp.Matrix) -> None:
-        self.m, self.h, self.Ibar = m, h, Ibar
-
-    def apply(self, s: sp.Matrix) -> sp.Matrix:
-        w, v = s[:3, 0], s[3:, 0]
-        top = self.Ibar * w + cross(self.h, v)
-        bottom = self.m * v - cross(self.h, w)
-        return sp.Matrix.vstack(top, bottom)
-
-    def plus(self, other: "_SpatialInertia", b: ProgramBuilder) -> "_SpatialInertia":
-        """The composite of two bodies, its 10 parameters bound in the program."""
-        return _SpatialInertia(b.let(self.m + other.m), b.let_matrix(self.h + other.h),
-                               b.let_matrix(self.Ibar + other.Ibar))
+    inertia: Inertia
+    rate: Inertia
+    momentum: sp.Matrix
+    com: Mat
+    kinetic: sp.Expr
+    potential: sp.Expr
 
 
-def dynamics(kin: Kinematics, standard_parameters: bool = False) -> Dynamics:
-    """M, C (Christoffel form) and G of the kinematics' chain; see the module docstring.
+def _link_inertia(link: Inertial, index: int, pf: _ParamFactory, standard: bool) -> Inertia:
+    """Spatial inertia of a link about its link frame's origin, in link-frame axes.
 
-    standard_parameters: every link inertial enters as its 10 standard parameters (m, h = m c
-    and the inertia about the link origin, parameters.py) as symbols, so that M, C, G and tau
-    are linear in them (the regressor's derivation, regressor.py).
+    standard: the 10 standard parameters as symbols (parameters.py); otherwise mass, centre of
+    mass and inertia about it as numbers (or named symbols for the LaTeX document).
     """
-    chain, n = kin.chain, kin.n
-    b = ProgramBuilder(kin.program)
-    pf = _ParamFactory(kin.parameters.symbolic)
-    pf.values.update(dict(kin.parameters.values))
-    g = _gravity(chain, pf)
+    if standard:
+        m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = pf.standard(link, index)
+        Io = sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+        return Inertia(m, sp.Matrix([hx, hy, hz]), Io)
+    m, com, Ic = _com_inertial(link, index, pf)
+    return Inertia(m, m * com, Ic + m * (dot(com, com) * sp.eye(3) - com * com.T))
 
-    bodies, dbodies, momenta, coms, kinetic, potential = [], [], [], [], [], []
-    for k, link in enumerate(chain.links):
-        i1 = k + 1
-        R, p = sp.Matrix(kin.R[k]), sp.Matrix(kin.p[k])
-        Vk = sp.Matrix(kin.V[k])
-        w, v0 = Vk[:3, 0], Vk[3:, 0]
-        W = sp.Matrix([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
-        if standard_parameters:
-            # Linear in (m, hl = m c_l, Io about the link origin): hr = R hl, h = m p + hr,
-            # Ibar = R Io R^T + m (p.p 1 - p p^T) + 2 p.hr 1 - p hr^T - hr p^T;
-            # dh = m v0 + w x h, dIbar = [w]x Ibar - Ibar [w]x + 2 h.v0 1 - v0 h^T - h v0^T.
-            m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = pf.standard(link, i1)
-            Io = sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-            hr = b.let_matrix(R * sp.Matrix([hx, hy, hz]))
-            RI = b.let_matrix((R * Io).applyfunc(sp.expand))
-            h = b.let_matrix(m * p + hr)
-            Ibar = _sym(b, RI * R.T + m * (dot(p, p) * sp.eye(3) - p * p.T)
-                        + 2 * dot(p, hr) * sp.eye(3) - p * hr.T - hr * p.T)
-            coms.append(Mat(h / m))                  # for reading only; not in the program
-            WI = b.let_matrix(W * Ibar)
-            dh = b.let_matrix(m * v0 + cross(w, h))
-            dIbar = _sym(b, WI + WI.T + 2 * dot(h, v0) * sp.eye(3) - v0 * h.T - h * v0.T)
-            pot = -dot(g, h)
-        else:
-            m = pf.value(link.mass, f"m_{i1}")
-            com_l = sp.Matrix([pf.value(v, f"c_{i1}{ax}") for v, ax in zip(link.com, "xyz")])
-            ixx, ixy, ixz, iyy, iyz, izz = (pf.value(v, f"I_{i1}{nm}") for v, nm in
-                                            zip(link.inertia, ("xx", "xy", "xz", "yy", "yz", "zz")))
-            Ic = sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
-            c = b.let_matrix(p + R * com_l)
-            coms.append(Mat(c))
-            RI = b.let_matrix((R * Ic).applyfunc(sp.expand))
-            Iw = _sym(b, RI * R.T)                                        # about the COM
-            h = b.let_matrix(m * c)
-            Ibar = _sym(b, Iw + m * (dot(c, c) * sp.eye(3) - c * c.T))    # about the origin
-            # Rate of change of the inertia (zero-mass spatial inertia): dh = m dc,
-            # dIbar = [w]x Iw - Iw [w]x + m (2 c.dc 1 - dc c^T - c dc^T).
-            dc = b.let_matrix(v0 + cross(w, c))
-            WI = b.let_matrix(W * Iw)
-            dIbar = _sym(b, WI + WI.T + m * (2 * dot(c, dc) * sp.eye(3) - dc * c.T - c * dc.T))
-            dh = b.let_matrix(m * dc)
-            pot = -m * dot(g, c)
-        body = _SpatialInertia(m, h, Ibar)
-        bodies.append(body)
-        dbodies.append(_SpatialInertia(sp.Integer(0), dh, dIbar))
-        mom = b.let_matrix(body.apply(Vk))
-        momenta.append(mom)
-        kinetic.append(b.let(dot(Vk, mom) / 2))
-        potential.append(b.let(pot))
 
-    # Composite bodies, from the tip down.
-    comp: list[_SpatialInertia] = [None] * n  # type: ignore[list-item]
-    dcomp: list[_SpatialInertia] = [None] * n  # type: ignore[list-item]
-    hcomp: list[sp.Matrix] = [None] * n  # type: ignore[list-item]
-    for k in reversed(range(n)):
-        if k == n - 1:
-            comp[k], dcomp[k], hcomp[k] = bodies[k], dbodies[k], momenta[k]
-        else:
-            comp[k] = bodies[k].plus(comp[k + 1], b)
-            dcomp[k] = dbodies[k].plus(dcomp[k + 1], b)
-            hcomp[k] = b.let_matrix(momenta[k] + hcomp[k + 1])
+def _com_inertial(link: Inertial, index: int, pf: _ParamFactory) -> tuple[sp.Expr, sp.Matrix, sp.Matrix]:
+    """Mass [kg], centre of mass [m] and inertia about it [kg m^2], link-frame axes."""
+    m = pf.value(link.mass, f"m_{index}")
+    com = sp.Matrix([pf.value(v, f"c_{index}{ax}") for v, ax in zip(link.com, "xyz")])
+    ixx, ixy, ixz, iyy, iyz, izz = (pf.value(v, f"I_{index}{nm}") for v, nm in
+                                    zip(link.inertia, ("xx", "xy", "xz", "yy", "yz", "zz")))
+    return m, com, sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
 
+
+def _world_body(kin: Kinematics, k: int, pf: _ParamFactory, standard: bool, g: sp.Matrix,
+                b: ProgramBuilder) -> _WorldBody:
+    """Link k's inertia, its rate of change, momentum and energies in base coordinates."""
+    link = kin.chain.links[k]
+    R, p, Vk = sp.Matrix(kin.R[k]), sp.Matrix(kin.p[k]), sp.Matrix(kin.V[k])
+    w, v0 = Vk[:3, 0], Vk[3:, 0]
+    W = sp.Matrix([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+    if standard:
+        # Linear in (m, hl = m c_l, Io about the link origin): hr = R hl, h = m p + hr,
+        # Ibar = R Io R^T + m (p.p 1 - p p^T) + 2 p.hr 1 - p hr^T - hr p^T;
+        # dh = m v0 + w x h, dIbar = [w]x Ibar - Ibar [w]x + 2 h.v0 1 - v0 h^T - h v0^T.
+        local = _link_inertia(link, k + 1, pf, True)
+        m = local.m
+        hr = b.let_matrix(R * local.h)
+        RI = b.let_matrix((R * local.Ibar).applyfunc(sp.expand))
+        h = b.let_matrix(m * p + hr)
+        Ibar = _sym(b, RI * R.T + m * (dot(p, p) * sp.eye(3) - p * p.T)
+                    + 2 * dot(p, hr) * sp.eye(3) - p * hr.T - hr * p.T)
+        com = Mat(h / m)                          # for reading only; not in the program
+        WI = b.let_matrix(W * Ibar)
+        dh = b.let_matrix(m * v0 + cross(w, h))
+        dIbar = _sym(b, WI + WI.T + 2 * dot(h, v0) * sp.eye(3) - v0 * h.T - h * v0.T)
+        pot = -dot(g, h)
+    else:
+        m, com_l, Ic = _com_inertial(link, k + 1, pf)
+        c = b.let_matrix(p + R * com_l)
+        com = Mat(c)
+        RI = b.let_matrix((R * Ic).applyfunc(sp.expand))
+        Iw = _sym(b, RI * R.T)                                        # about the COM
+        h = b.let_matrix(m * c)
+        Ibar = _sym(b, Iw + m * (dot(c, c) * sp.eye(3) - c * c.T))    # about the origin
+        # Rate of change of the inertia (zero-mass spatial inertia): dh = m dc,
+        # dIbar = [w]x Iw - Iw [w]x + m (2 c.dc 1 - dc c^T - c dc^T).
+        dc = b.let_matrix(v0 + cross(w, c))
+        WI = b.let_matrix(W * Iw)
+        dIbar = _sym(b, WI + WI.T + m * (2 * dot(c, dc) * sp.eye(3) - dc * c.T - c * dc.T))
+        dh = b.let_matrix(m * dc)
+        pot = -m * dot(g, c)
+    body = Inertia(m, h, Ibar)
+    mom = b.let_matrix(body.apply(Vk))
+    return _WorldBody(body, Inertia(sp.Integer(0), dh, dIbar), mom, com,
+                      b.let(dot(Vk, mom) / 2), b.let(pot))
+
+
+def _world_composites(bodies: list[_WorldBody], b: ProgramBuilder
+                      ) -> tuple[list[Inertia], list[Inertia], list[sp.Matrix]]:
+    """Composite inertias Ic_j, their rates dIc_j/dt and momenta hc_j (bodies j..n, base frame)."""
+    n = len(bodies)
+    comp, dcomp, hcomp = [b_.inertia for b_ in bodies], [b_.rate for b_ in bodies], \
+        [b_.momentum for b_ in bodies]
+    for k in reversed(range(n - 1)):
+        comp[k] = bodies[k].inertia.plus(comp[k + 1], b)
+        dcomp[k] = bodies[k].rate.plus(dcomp[k + 1], b)
+        hcomp[k] = b.let_matrix(hcomp[k] + hcomp[k + 1])
+    return comp, dcomp, hcomp
+
+
+def _gravity_torques(kin: Kinematics, comp: list[Inertia], g: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
+    """G_i = -S_i . [hc_i x g; mc_i g] over the composite bodies beyond joint i."""
+    G = sp.zeros(kin.n, 1)
+    for i in range(kin.n):
+        wrench = sp.Matrix.vstack(cross(comp[i].h, g), comp[i].m * g)
+        G[i] = b.let(-dot(sp.Matrix(kin.S[i]), wrench))
+    return G
+
+
+def _christoffel(kin: Kinematics, comp: list[Inertia], dcomp: list[Inertia],
+                 hcomp: list[sp.Matrix], b: ProgramBuilder) -> sp.Matrix:
+    """C in Christoffel form over composite bodies (module docstring)."""
+    n = kin.n
     S = [sp.Matrix(s) for s in kin.S]
     Sd = [sp.Matrix(s) for s in kin.Sdot]
-    F = [b.let_matrix(comp[j].apply(S[j])) for j in range(n)]          # Ic_j S_j
-    M = sp.zeros(n, n)
-    for j in range(n):
-        for i in range(j + 1):
-            M[i, j] = M[j, i] = b.let(dot(S[i], F[j]))
-
-    G = sp.zeros(n, 1)
-    for i in range(n):
-        wrench = sp.Matrix.vstack(cross(comp[i].h, g), comp[i].m * g)
-        G[i] = b.let(-dot(S[i], wrench))
-
     C = sp.zeros(n, n)
     for j in range(n):
-        U = dcomp[j].apply(S[j])                     # dIc_j/dt S_j
-        Wf = force_cross(S[j], hcomp[j])             # S_j x* hc_j
+        F = b.let_matrix(comp[j].apply(S[j]))                  # Ic_j S_j
+        U = dcomp[j].apply(S[j])                               # dIc_j/dt S_j
+        Wf = force_cross(S[j], hcomp[j])                       # S_j x* hc_j
         P = b.let_matrix(comp[j].apply(Sd[j]) + (U + Wf) / 2)   # Ic_j dS_j + Bc_j S_j
-        Q = b.let_matrix((U - Wf) / 2)                           # Bc_j^T S_j
+        Q = b.let_matrix((U - Wf) / 2)                          # Bc_j^T S_j
         for i in range(j + 1):
             C[i, j] = b.let(dot(S[i], P))
             if i < j:
-                C[j, i] = b.let(dot(F[j], Sd[i]) + dot(Q, S[i]))
+                C[j, i] = b.let(dot(F, Sd[i]) + dot(Q, S[i]))
+    return C
 
-    # Inverse dynamics by Newton-Euler over the same quantities (far fewer operations than
-    # M qdd + C qd + G; the check compares the two). In base coordinates the body equation is
-    # f_k = I_k a_k + V_k x* (I_k V_k), with a_k = sum_{j<=k} S_j qdd_j + dS_j/dt qd_j and the
-    # base accelerated by -g (Luh, Walker and Paul's trick) so that f_k includes gravity.
+
+def joint_steps(kin: Kinematics, pf: _ParamFactory) -> list[JointStep]:
+    """The transforms from joint frame k-1 (the base for k = 0) to joint frame k."""
+    steps, before = [], ()
+    for k, joint in enumerate(kin.chain.joints):
+        R, r = fixed_transform(before + joint.origin, pf)
+        axis = sp.Matrix([exact(a) for a in joint.axis])
+        if joint.kind == "revolute":
+            c, s = kin.trig[k]
+            motion = Transform(rodrigues(joint.axis, c, s), sp.zeros(3, 1))
+            sk = sp.Matrix.vstack(axis, sp.zeros(3, 1))
+        else:
+            motion = Transform(sp.eye(3), axis * kin.q[k])
+            sk = sp.Matrix.vstack(sp.zeros(3, 1), axis)
+        steps.append(JointStep(Transform(R, r), motion, sk))
+        before = joint.post
+    return steps
+
+
+def joint_frame_bodies(kin: Kinematics, pf: _ParamFactory, standard: bool,
+                       b: ProgramBuilder) -> list[Inertia]:
+    """Each link's spatial inertia in its joint frame (constants with numeric parameters)."""
+    bodies = []
+    for k, (joint, link) in enumerate(zip(kin.chain.joints, kin.chain.links)):
+        local = _link_inertia(link, k + 1, pf, standard)
+        R, r = fixed_transform(joint.post, pf)
+        bodies.append(Transform(R, r).inertia_to_parent(local, b))
+    return bodies
+
+
+def dynamics(kin: Kinematics, standard_parameters: bool = False) -> Dynamics:
+    """M, C (Christoffel form), G and the rigid-body inverse dynamics of the kinematics' chain.
+
+    M and the inverse dynamics come from the local-frame recursions (recursions.py); C, G and
+    the energies from the base-frame composite bodies (module docstring).
+    standard_parameters: every link inertial enters as its 10 standard parameters (m, h = m c
+    and the inertia about the link origin, parameters.py) as symbols, so that M, C, G and the
+    torques are linear in them (the regressor's derivation, regressor.py).
+    """
+    n = kin.n
+    b = ProgramBuilder(kin.program)
+    pf = _ParamFactory(kin.parameters.symbolic)
+    pf.values.update(dict(kin.parameters.values))
+    g = _gravity(kin.chain, pf)
+
+    world = [_world_body(kin, k, pf, standard_parameters, g, b) for k in range(n)]
+    comp, dcomp, hcomp = _world_composites(world, b)
+    G = _gravity_torques(kin, comp, g, b)
+    C = _christoffel(kin, comp, dcomp, hcomp, b)
+
+    steps = joint_steps(kin, pf)
+    bodies = joint_frame_bodies(kin, pf, standard_parameters, b)
+    M = mass_matrix(steps, bodies, b)
     qdd = tuple(sp.Symbol(f"qdd{i + 1}", real=True) for i in range(n))
-    V = [sp.Matrix(v) for v in kin.V]
-
-    def newton_euler(acc: tuple[sp.Expr, ...]) -> Mat:
-        a = sp.Matrix.vstack(sp.zeros(3, 1), -g)
-        forces = []
-        for k in range(n):
-            a = b.let_matrix(a + Sd[k] * kin.qd[k] + S[k] * acc[k])
-            forces.append(b.let_matrix(bodies[k].apply(a) + force_cross(V[k], momenta[k])))
-        tau, total = [sp.Integer(0)] * n, sp.zeros(6, 1)
-        for k in reversed(range(n)):
-            total = b.let_matrix(total + forces[k])
-            tau[k] = b.let(dot(S[k], total))
-        return Mat(tau)
-
-    tau = newton_euler(qdd)
-    bias = newton_euler((sp.Integer(0),) * n)
+    tau = newton_euler(steps, bodies, kin.qd, qdd, g, b)
+    bias = newton_euler(steps, bodies, kin.qd, (sp.Integer(0),) * n, g, b)
     params = Parameters(kin.parameters.symbolic or standard_parameters, tuple(pf.values.items()))
-    return Dynamics(kin, params, b.freeze(), Mat(M), Mat(C), Mat(G), tuple(coms), tuple(kinetic),
-                    tuple(potential), Mat(g), qdd, tau, bias)
-
-
-def _sym(b: ProgramBuilder, m: sp.Matrix) -> sp.Matrix:
-    """Bind the 6 distinct entries of a symmetric 3x3 matrix."""
-    out = sp.zeros(3, 3)
-    for i in range(3):
-        for j in range(i, 3):
-            out[i, j] = out[j, i] = b.let(sp.expand(m[i, j]))
-    return out
+    return Dynamics(kin, params, b.freeze(), Mat(M), Mat(C), Mat(G),
+                    tuple(w.com for w in world), tuple(w.kinetic for w in world),
+                    tuple(w.potential for w in world), Mat(g), qdd, Mat(tau), Mat(bias))
 
 
 def _gravity(chain: Chain, pf: _ParamFactory) -> sp.Matrix:

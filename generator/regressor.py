@@ -75,8 +75,8 @@ def _translate_standard(dyn: Dynamics) -> _Symbols:
                 out[i, j] = _translate(m[i, j], env)
         return ca.densify(out)
 
-    return _Symbols(q, qd, qdd, pi, pj, mat(dyn.M), mat(dyn.C), mat(dyn.G), mat(dyn.tau),
-                    mat(dyn.bias))
+    return _Symbols(q, qd, qdd, pi, pj, mat(dyn.M), mat(dyn.C), mat(dyn.G), mat(dyn.rigid_tau),
+                    mat(dyn.rigid_bias))
 
 
 def _linear_jacobian(expr: ca.SX, pi: ca.SX, what: str) -> ca.SX:

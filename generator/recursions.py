@@ -1,0 +1,198 @@
+"""Local-frame recursions: M by composite rigid bodies, inverse dynamics by Newton-Euler.
+
+Every body's quantities are expressed in its *joint frame* J_k: the frame after joint k's fixed
+origin and its motion, before the fixed ``post`` steps to the link frame. There the joint's
+motion subspace is a constant ``s_k`` (the joint axis, axis-aligned for almost every real arm,
+so that ``s_k . f`` picks one component), the body's spatial inertia is a set of constant
+numbers, and the transform from J_{k-1} to J_k is a constant transform (``post`` of joint k-1
+then ``origin`` of joint k, exact zeros kept) followed by the joint's own rotation about its
+axis (or translation along it). Applying the two parts one after the other keeps every product
+sparse; a rotation about an axis-aligned axis touches two components of a vector.
+
+Notation (Featherstone, "Rigid Body Dynamics Algorithms", 2008, ch. 2, 5, 6): a motion is
+[w; v] (v the velocity of the frame's origin), a force [n; f] (n the moment about the origin),
+a spatial inertia about the origin is (m, h = m c, Ibar). A transform (R, r) places a child
+frame in its parent: R its axes and r its origin, both in parent coordinates.
+
+* Composite rigid bodies (Featherstone 6.2): Ic_k = I_k + sum over children of X^T Ic X; then
+  F = Ic_j s_j and M_ij = s_i . (X_{i+1}^T ... X_j^T F) for i <= j.
+* Newton-Euler (Featherstone 5.3): v_k = X_k v_{k-1} + s_k qd_k,
+  a_k = X_k a_{k-1} + s_k qdd_k + v_k x s_k qd_k with the base accelerated by -g,
+  f_k = I_k a_k + v_k x* (I_k v_k); tau_k = s_k . (f_k + X_{k+1}^T (...)), from the tip down.
+
+These are the same M and rigid-body joint torques as the Lagrangian composite-body forms in
+derive.py, computed with far fewer operations; the tests compare both with Pinocchio.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from .program import ProgramBuilder
+
+
+def cross(a: sp.Matrix, b: sp.Matrix) -> sp.Matrix:
+    """a x b of two 3-vectors."""
+    return sp.Matrix([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def dot(a: sp.Matrix, b: sp.Matrix) -> sp.Expr:
+    return sum((x * y for x, y in zip(a, b)), sp.Integer(0))
+
+
+def motion_cross(a: sp.Matrix, b: sp.Matrix) -> sp.Matrix:
+    """Spatial motion cross product a x b, vectors [w; v]."""
+    wa, va, wb, vb = a[:3, 0], a[3:, 0], b[:3, 0], b[3:, 0]
+    return sp.Matrix.vstack(cross(wa, wb), cross(wa, vb) + cross(va, wb))
+
+
+def force_cross(a: sp.Matrix, f: sp.Matrix) -> sp.Matrix:
+    """Spatial force cross product a x* f, motion a = [w; v], force f = [n; f]."""
+    wa, va, n, fl = a[:3, 0], a[3:, 0], f[:3, 0], f[3:, 0]
+    return sp.Matrix.vstack(cross(wa, n) + cross(va, fl), cross(wa, fl))
+
+
+def _is_identity(R: sp.Matrix) -> bool:
+    return R == sp.eye(3)
+
+
+def _is_zero(v: sp.Matrix) -> bool:
+    return all(x == 0 for x in v)
+
+
+def bind_symmetric(b: ProgramBuilder, m: sp.Matrix) -> sp.Matrix:
+    """Bind the 6 distinct entries of a symmetric 3x3 matrix (upper triangle, expanded)."""
+    out = sp.zeros(3, 3)
+    for i in range(3):
+        for j in range(i, 3):
+            out[i, j] = out[j, i] = b.let(sp.expand(m[i, j]))
+    return out
+
+
+@dataclass(frozen=True)
+class Inertia:
+    """Spatial inertia about a frame's origin in its axes: mass m [kg], first moment h = m c
+    [kg m] (3x1), rotational inertia Ibar about the origin [kg m^2] (3x3, symmetric)."""
+
+    m: sp.Expr
+    h: sp.Matrix
+    Ibar: sp.Matrix
+
+    def apply(self, s: sp.Matrix) -> sp.Matrix:
+        """The momentum (a force [n; f]) of motion s = [w; v]."""
+        w, v = s[:3, 0], s[3:, 0]
+        return sp.Matrix.vstack(self.Ibar * w + cross(self.h, v), self.m * v - cross(self.h, w))
+
+    def plus(self, other: "Inertia", b: ProgramBuilder) -> "Inertia":
+        """The composite of two bodies in the same frame, its 10 numbers bound."""
+        return Inertia(b.let(self.m + other.m), b.let_matrix(self.h + other.h),
+                       bind_symmetric(b, self.Ibar + other.Ibar))
+
+
+@dataclass(frozen=True)
+class Transform:
+    """A child frame placed in its parent: axes R (3x3) and origin r [m] (3x1), parent coords."""
+
+    R: sp.Matrix
+    r: sp.Matrix
+
+    def motion_to_child(self, s: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
+        """A motion [w; v] in parent coordinates, seen in the child frame."""
+        w, v = s[:3, 0], s[3:, 0]
+        if not _is_zero(self.r):
+            v = b.let_matrix(v - cross(self.r, w))
+        if _is_identity(self.R):
+            return sp.Matrix.vstack(w, v)
+        return sp.Matrix.vstack(b.let_matrix(self.R.T * w), b.let_matrix(self.R.T * v))
+
+    def force_to_parent(self, f: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
+        """A force [n; f] in child coordinates, seen in the parent frame."""
+        n, fl = f[:3, 0], f[3:, 0]
+        if not _is_identity(self.R):
+            n, fl = b.let_matrix(self.R * n), b.let_matrix(self.R * fl)
+        if not _is_zero(self.r):
+            n = b.let_matrix(n + cross(self.r, fl))
+        return sp.Matrix.vstack(n, fl)
+
+    def inertia_to_parent(self, body: Inertia, b: ProgramBuilder) -> Inertia:
+        """A spatial inertia in child coordinates, about the parent's origin in its axes."""
+        m, h, Ibar = body.m, body.h, body.Ibar
+        if not _is_identity(self.R):
+            h = b.let_matrix((self.R * h).applyfunc(sp.expand))
+            Ibar = bind_symmetric(b, self.R * Ibar * self.R.T)
+        if _is_zero(self.r):
+            return Inertia(m, h, Ibar)
+        r = self.r
+        h2 = b.let_matrix(h + m * r)
+        # Parallel axes: Ibar_p = Ibar + [r]x^T [h]x + [h2]x^T [r]x, [a]x^T [b]x = (a.b) 1 - b a^T.
+        shift = (dot(r, h) + dot(r, h2)) * sp.eye(3) - h * r.T - r * h2.T
+        return Inertia(m, h2, bind_symmetric(b, Ibar + shift))
+
+
+@dataclass(frozen=True)
+class JointStep:
+    """From joint frame k-1 to joint frame k: a fixed transform, then the joint's motion.
+
+    fixed: the constant part; motion: the joint's rotation about (or translation along) its
+    axis by q_k; s: the joint's motion subspace in frame k (6x1, [axis; 0] or [0; axis]).
+    """
+
+    fixed: Transform
+    motion: Transform
+    s: sp.Matrix
+
+    def motion_to_child(self, x: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
+        return self.motion.motion_to_child(self.fixed.motion_to_child(x, b), b)
+
+    def force_to_parent(self, f: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
+        return self.fixed.force_to_parent(self.motion.force_to_parent(f, b), b)
+
+    def inertia_to_parent(self, body: Inertia, b: ProgramBuilder) -> Inertia:
+        return self.fixed.inertia_to_parent(self.motion.inertia_to_parent(body, b), b)
+
+
+def composite_inertias(steps: list[JointStep], bodies: list[Inertia],
+                       b: ProgramBuilder) -> list[Inertia]:
+    """Ic_k: body k and every body beyond it, in joint frame k (tip to base)."""
+    n = len(bodies)
+    comp = list(bodies)
+    for k in reversed(range(1, n)):
+        comp[k - 1] = bodies[k - 1].plus(steps[k].inertia_to_parent(comp[k], b), b)
+    return comp
+
+
+def mass_matrix(steps: list[JointStep], bodies: list[Inertia], b: ProgramBuilder) -> sp.Matrix:
+    """M (n x n) by composite rigid bodies in joint frames."""
+    n = len(bodies)
+    comp = composite_inertias(steps, bodies, b)
+    M = sp.zeros(n, n)
+    for j in range(n):
+        F = b.let_matrix(comp[j].apply(steps[j].s))
+        M[j, j] = b.let(dot(steps[j].s, F))
+        for i in reversed(range(j)):
+            F = steps[i + 1].force_to_parent(F, b)
+            M[i, j] = M[j, i] = b.let(dot(steps[i].s, F))
+    return M
+
+
+def newton_euler(steps: list[JointStep], bodies: list[Inertia], qd: tuple[sp.Expr, ...],
+                 qdd: tuple[sp.Expr, ...], g: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
+    """Rigid-body joint torques (n x 1) [N m or N] for qd, qdd, gravity g in the base frame."""
+    n = len(bodies)
+    v = sp.zeros(6, 1)
+    a = sp.Matrix.vstack(sp.zeros(3, 1), -g)
+    forces = []
+    for k in range(n):
+        s = steps[k].s
+        v = b.let_matrix(steps[k].motion_to_child(v, b) + s * qd[k])
+        a = b.let_matrix(steps[k].motion_to_child(a, b) + s * qdd[k] + motion_cross(v, s) * qd[k])
+        forces.append(b.let_matrix(bodies[k].apply(a) + force_cross(v, bodies[k].apply(v))))
+    tau = [sp.Integer(0)] * n
+    total = forces[n - 1]
+    for k in reversed(range(n)):
+        if k < n - 1:
+            total = b.let_matrix(forces[k] + steps[k + 1].force_to_parent(total, b))
+        tau[k] = b.let(dot(steps[k].s, total))
+    return sp.Matrix(tau)
