@@ -378,14 +378,22 @@ def _christoffel(kin: Kinematics, comp: list[Inertia], dcomp: list[Inertia],
     return C
 
 
-def joint_steps(kin: Kinematics, pf: _ParamFactory) -> list[JointStep]:
-    """The transforms from joint frame k-1 (the base for k = 0) to joint frame k."""
+def joint_steps(kin: Kinematics, pf: _ParamFactory, b: ProgramBuilder) -> list[JointStep]:
+    """The transforms from joint frame k-1 (the base for k = 0) to joint frame k.
+
+    A fixed rotation about the joint's own axis (UR-like arms: rpy (0, pi/2, 0) before a y
+    axis) is folded into the joint's angle, so that the fixed part is a pure translation.
+    """
     steps, before = [], ()
     for k, joint in enumerate(kin.chain.joints):
         R, r = fixed_transform(before + joint.origin, pf)
         axis = sp.Matrix([exact(a) for a in joint.axis])
         if joint.kind == "revolute":
             c, s = kin.trig[k]
+            alpha = None if pf.symbolic else _angle_about(R, joint.axis)
+            if alpha is not None:
+                R = sp.eye(3)
+                c, s = _shifted_trig(kin.q[k], alpha, (c, s), b)
             motion = Transform(rodrigues(joint.axis, c, s), sp.zeros(3, 1))
             sk = sp.Matrix.vstack(axis, sp.zeros(3, 1))
         else:
@@ -394,6 +402,33 @@ def joint_steps(kin: Kinematics, pf: _ParamFactory) -> list[JointStep]:
         steps.append(JointStep(Transform(R, r), motion, sk))
         before = joint.post
     return steps
+
+
+def _angle_about(R: sp.Matrix, axis: tuple[float, float, float]) -> float | None:
+    """The angle [rad] of a numeric rotation R about ``axis``, if R is one (and not 1), else None."""
+    Rn = np.array(R.tolist(), dtype=float)
+    a = np.asarray(axis, dtype=float)
+    if np.allclose(Rn, np.eye(3), atol=0.0, rtol=0.0):
+        return None
+    c = (np.trace(Rn) - 1.0) / 2.0
+    s = float(a @ np.array([Rn[2, 1] - Rn[1, 2], Rn[0, 2] - Rn[2, 0], Rn[1, 0] - Rn[0, 1]])) / 2.0
+    alpha = float(np.arctan2(s, c))
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    if np.abs(np.eye(3) + np.sin(alpha) * K + (1 - np.cos(alpha)) * (K @ K) - Rn).max() > 1e-15:
+        return None
+    return alpha
+
+
+def _shifted_trig(q: sp.Symbol, alpha: float, trig: tuple[sp.Expr, sp.Expr],
+                  b: ProgramBuilder) -> tuple[sp.Expr, sp.Expr]:
+    """cos and sin of q + alpha, bound in the program; from trig = (cos q, sin q) at quarter
+    turns."""
+    k = quarter_turns(alpha)
+    if k is not None:
+        c, s = trig
+        return ((c, s), (-s, c), (-c, -s), (s, -c))[k % 4]
+    angle = q + sp.Float(alpha, 17)
+    return b.let(sp.cos(angle)), b.let(sp.sin(angle))
 
 
 def joint_frame_bodies(kin: Kinematics, pf: _ParamFactory, standard: bool,
@@ -427,7 +462,7 @@ def dynamics(kin: Kinematics, standard_parameters: bool = False) -> Dynamics:
     G = _gravity_torques(kin, comp, g, b)
     C = _christoffel(kin, comp, dcomp, hcomp, b)
 
-    steps = joint_steps(kin, pf)
+    steps = joint_steps(kin, pf, b)
     bodies = joint_frame_bodies(kin, pf, standard_parameters, b)
     M = mass_matrix(steps, bodies, b)
     qdd = tuple(sp.Symbol(f"qdd{i + 1}", real=True) for i in range(n))

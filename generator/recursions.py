@@ -177,7 +177,63 @@ def mass_matrix(steps: list[JointStep], bodies: list[Inertia], b: ProgramBuilder
     return M
 
 
+def _point_acceleration(w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, r: sp.Matrix) -> sp.Matrix:
+    """Acceleration of the body point at r, from the origin's acceleration a and w, dw."""
+    if _is_zero(r):
+        return a
+    return a + cross(dw, r) + cross(w, cross(w, r))
+
+
+def _joint_kinematics(step: JointStep, w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, qd: sp.Expr,
+                      qdd: sp.Expr, b: ProgramBuilder) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+    """Angular velocity, angular acceleration and the origin's (classical) acceleration of
+    joint frame k from those of frame k-1, all in their own frame's coordinates."""
+    fixed, motion = step.fixed, step.motion
+    a = _point_acceleration(w, dw, a, fixed.r)
+    if not _is_identity(fixed.R):
+        w, dw, a = (b.let_matrix(fixed.R.T * x) for x in (w, dw, a))
+    else:
+        a = b.let_matrix(a)
+    axis_w, axis_v = step.s[:3, 0], step.s[3:, 0]
+    if _is_zero(axis_v):                                   # revolute: rotation about the axis
+        Rq = motion.R
+        w, dw, a = (b.let_matrix(Rq.T * x) for x in (w, dw, a))
+        dw = b.let_matrix(dw + axis_w * qdd + cross(w, axis_w) * qd)
+        w = b.let_matrix(w + axis_w * qd)
+    else:                                                  # prismatic: translation along it
+        a = b.let_matrix(_point_acceleration(w, dw, a, motion.r) + 2 * cross(w, axis_v) * qd
+                         + axis_v * qdd)
+    return w, dw, a
+
+
 def newton_euler(steps: list[JointStep], bodies: list[Inertia], qd: tuple[sp.Expr, ...],
+                 qdd: tuple[sp.Expr, ...], g: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
+    """Rigid-body joint torques (n x 1) [N m or N] for qd, qdd, gravity g in the base frame.
+
+    The classical form (Luh, Walker and Paul 1980) in joint frames: angular velocity w,
+    angular acceleration dw and the origin's acceleration a, the base accelerated by -g; each
+    body's force about its frame's origin F = m a + dw x h + w x (w x h) and moment
+    N = Ibar dw + w x (Ibar w) + h x a; no linear velocities are needed.
+    """
+    n = len(bodies)
+    w, dw, a = sp.zeros(3, 1), sp.zeros(3, 1), -g
+    forces = []
+    for k in range(n):
+        w, dw, a = _joint_kinematics(steps[k], w, dw, a, qd[k], qdd[k], b)
+        body = bodies[k]
+        F = body.m * a + cross(dw, body.h) + cross(w, cross(w, body.h))
+        N = body.Ibar * dw + cross(w, b.let_matrix(body.Ibar * w)) + cross(body.h, a)
+        forces.append(b.let_matrix(sp.Matrix.vstack(N, F)))
+    tau = [sp.Integer(0)] * n
+    total = forces[n - 1]
+    for k in reversed(range(n)):
+        if k < n - 1:
+            total = b.let_matrix(forces[k] + steps[k + 1].force_to_parent(total, b))
+        tau[k] = b.let(dot(steps[k].s, total))
+    return sp.Matrix(tau)
+
+
+def newton_euler_spatial(steps: list[JointStep], bodies: list[Inertia], qd: tuple[sp.Expr, ...],
                  qdd: tuple[sp.Expr, ...], g: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
     """Rigid-body joint torques (n x 1) [N m or N] for qd, qdd, gravity g in the base frame."""
     n = len(bodies)

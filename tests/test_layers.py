@@ -20,7 +20,7 @@ for layer, modules in enumerate([
      "machine", "joint_law", "functions", "arith", "xacro_input", "mjcf", "urdf_writer",
      "parameters"],
     # 1 derivation (SymPy)
-    ["program", "derive"],
+    ["program", "recursions", "derive"],
     # 2 emission (CasADi, templates, compiler)
     ["casadi_functions", "regressor", "base_parameters", "groups", "render", "toolchain", "emit", "c_api",
      "_reaper", "manifest"],
