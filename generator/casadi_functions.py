@@ -172,8 +172,9 @@ def make_spec(robot: str, dims: Dims | int, definition: FunctionDef, inputs: lis
     for (name, shape), y in zip(shapes, outputs):
         if tuple(y.shape) != shape:
             raise BuildError(f"{d.name}: output {name} has shape {y.shape}, declared {shape}")
+    # cse: equal subexpressions built along different paths of the derivation become one node.
     f = ca.Function(f"{robot}_{d.name}", inputs, [ca.densify(y) for y in outputs],
-                    [a.name for a in d.inputs], [a.name for a in d.outputs])
+                    [a.name for a in d.inputs], [a.name for a in d.outputs], {"cse": True})
     return FunctionSpec(d.name, f, d.input_sizes(dims), shapes, d.doc, d.vector_flags)
 
 

@@ -1,0 +1,67 @@
+"""Operation counts of the emitted functions must not grow past their recorded values.
+
+The counts (casadi_functions.count_operations of each function as emitted, CasADi's common
+subexpression elimination included) are deterministic for a given derivation and CasADi
+version. A count above its entry below means the derivation got more expensive: find out why.
+
+When a count goes down on purpose, record the new values: run
+
+    python tests/test_operation_counts.py
+
+from the repository root and paste the printed table over RECORDED.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import generator  # noqa: E402
+from generator.casadi_functions import build_functions  # noqa: E402
+from generator.derive import derive  # noqa: E402
+
+# Recorded with CasADi 3.8.2 from this repository's derivation (see the module docstring).
+RECORDED: dict[str, dict[str, int]] = {
+    "panda": {"fk": 143, "J": 234, "Jdot": 623, "M": 440, "C": 3583, "G": 239, "bias": 759, "inverse_dynamics": 779, "forward_dynamics": 1424, "all": 4316},
+    "ur5": {"fk": 126, "J": 167, "Jdot": 449, "M": 217, "C": 2533, "G": 165, "bias": 490, "inverse_dynamics": 524, "forward_dynamics": 867, "all": 2942},
+    "sawyer": {"fk": 304, "J": 356, "Jdot": 771, "M": 1035, "C": 3884, "G": 354, "bias": 1170, "inverse_dynamics": 1207, "forward_dynamics": 2438, "all": 5223},
+    "puma560": {"fk": 119, "J": 133, "Jdot": 426, "M": 213, "C": 2425, "G": 159, "bias": 457, "inverse_dynamics": 532, "forward_dynamics": 860, "all": 2825},
+}
+
+
+def operation_counts(robot: str) -> dict[str, int]:
+    """Operations of every core function of a shipped robot, as emitted."""
+    specs = build_functions(derive(generator.read(robot)))
+    return {name: spec.operations for name, spec in specs.items()}
+
+
+@pytest.mark.parametrize("robot", sorted(RECORDED))
+def test_operation_counts_do_not_grow(robot: str) -> None:
+    counts = operation_counts(robot)
+    assert set(counts) == set(RECORDED[robot]), (
+        f"{robot}: the function set changed ({sorted(counts)}); record the table again "
+        "(python tests/test_operation_counts.py)")
+    grown = {name: (RECORDED[robot][name], n) for name, n in counts.items() if n > RECORDED[robot][name]}
+    assert not grown, (
+        f"{robot}: operation counts grew past their recorded values (recorded -> now): "
+        + ", ".join(f"{k} {a} -> {b}" for k, (a, b) in sorted(grown.items()))
+        + ". If the growth is intended, say why in the commit and record the table again "
+        "(python tests/test_operation_counts.py).")
+
+
+def main() -> int:
+    """Print the current counts as the RECORDED table."""
+    print("RECORDED: dict[str, dict[str, int]] = {")
+    for robot in sorted(RECORDED):
+        row = ", ".join(f'"{k}": {v}' for k, v in operation_counts(robot).items())
+        print(f'    "{robot}": {{{row}}},')
+    print("}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
