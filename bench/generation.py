@@ -35,8 +35,8 @@ from generator.casadi_functions import symbolic_operation_counts
 from generator.derive import derive
 sym = symbolic_operation_counts(derive(result.chain, symbolic=True))
 print(json.dumps({"wall": wall, "peak_mb": max(peak_kb, kids_kb) / 1024, "sym": sym,
-                  "timings": result.manifest["timings_s"], "n": result.chain.n,
-                  "ops": {k: v["operations"] for k, v in result.manifest["functions"].items()}}))
+                  "timings": result.manifest.timings_s, "n": result.chain.n,
+                  "ops": {k: v.operations for k, v in result.manifest.functions.items()}}))
 """
 
 

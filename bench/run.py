@@ -45,7 +45,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 import generator  # noqa: E402
 from generator.build import generated_dir  # noqa: E402
-from generator.emit import cflags, compiler  # noqa: E402
+from generator.toolchain import cflags, compiler  # noqa: E402
 from generator.model import Model  # noqa: E402
 
 DEFAULT_ROBOTS = ["panda", "sawyer", "baxter_left", "ur5"]
@@ -359,16 +359,16 @@ def time_generation(robot: str) -> dict[str, float]:
         t = time.perf_counter()
         result = generator.generate(robot, out=tmp, force=True, verbose=False)
         total = time.perf_counter() - t
-        timings = dict(result.manifest["timings_s"])
+        timings = dict(result.manifest.timings_s)
     return {"total": total, **timings}
 
 
 def bench_robot(robot: str, args: argparse.Namespace, pin_exe: Path | None, pin_note: str) -> RobotResult:
     from oracle import oracle_from_file
     model = generator.load(robot, verbose=False)
-    oracle = oracle_from_file(Path(model.manifest["source"]))
+    oracle = oracle_from_file(Path(model.manifest.source))
     rng = np.random.default_rng(5)
-    res = RobotResult(robot, model.n, model.manifest.get("kind", "?"), model.call_path)
+    res = RobotResult(robot, model.n, model.manifest.kind, model.call_path)
     res.agreement = agreement(model, oracle, rng)
     q, qd, qdd = (rng.uniform(-1, 1, model.n) for _ in range(3))
     ours = {name: timeit.Timer(f"f({ARGS[name]})", timer=args.clock, globals={
@@ -458,7 +458,7 @@ def compare_flags(robot: str, args: argparse.Namespace) -> list[dict[str, Any]]:
                 py = median_per_call({k: timeit.Timer(f"f({ARGS[k]})", timer=args.clock, globals={
                     "f": model.functions[k], "q": q, "qd": qd}) for k in ("M", "C", "all")},
                     max(5, args.repeats // 2), args.target)
-                out.append({"flags": flags, "compile_s": result.manifest["timings_s"]["compile"],
+                out.append({"flags": flags, "compile_s": result.manifest.timings_s["compile"],
                             "native": native, "python": py, "max_rel_diff": diff})
     finally:
         if old is None:

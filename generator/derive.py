@@ -46,7 +46,7 @@ from .parameters import LINK_PARAMETERS, link_parameters
 from .program import Program, ProgramBuilder
 from .recursions import Inertia, JointStep, Transform, cross, dot, force_cross, motion_cross
 from .recursions import bind_symmetric as _sym
-from .recursions import mass_matrix, newton_euler
+from .recursions import mass_matrix, mm, newton_euler
 from .transforms import Step, quarter_turns, steps_matrix
 
 Mat = sp.ImmutableMatrix
@@ -112,9 +112,9 @@ def fixed_transform(steps: tuple[Step, ...], pf: _ParamFactory) -> tuple[sp.Matr
         if s.kind[0] == "t":
             e = sp.zeros(3, 1)
             e["xyz".index(s.kind[1])] = pf.value(s.value, s.symbol)
-            p = p + R * e
+            p = p + mm(R, e)
         else:
-            R = R * axis_rotation(s.kind[1], *trig_exact(s.value))
+            R = mm(R, axis_rotation(s.kind[1], *trig_exact(s.value)))
     return R, p
 
 
@@ -178,23 +178,23 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
     Rs, ps, axes, points, S, trig = [], [], [], [], [], []
     for i, joint in enumerate(chain.joints):
         Rf, pfix = fixed_transform(joint.origin, pf)
-        R_j = b.let_matrix(R_prev * Rf)
-        o = b.let_matrix(p_prev + R_prev * pfix)
+        R_j = b.let_matrix(mm(R_prev, Rf))
+        o = b.let_matrix(p_prev + mm(R_prev, pfix))
         Rpost, ppost = fixed_transform(joint.post, pf)
         if joint.kind == "revolute":
             s = b.let(sp.sin(q[i]), f"s{i + 1}")
             c = b.let(sp.cos(q[i]), f"c{i + 1}")
             trig.append((c, s))
             Rq = rodrigues(joint.axis, c, s)
-            local_R = (Rq * Rpost).applyfunc(sp.expand)
-            local_p = (Rq * ppost).applyfunc(sp.expand)
+            local_R = mm(Rq, Rpost).applyfunc(sp.expand)
+            local_p = mm(Rq, ppost).applyfunc(sp.expand)
         else:
             trig.append((sp.Integer(1), sp.Integer(0)))
             local_R = Rpost
             local_p = sp.Matrix([exact(a) for a in joint.axis]) * q[i] + ppost
-        R_k = b.let_matrix((R_j * local_R).applyfunc(sp.expand))
-        p_k = b.let_matrix(o + (R_j * local_p).applyfunc(sp.expand))
-        z = b.let_matrix(R_j * sp.Matrix([exact(a) for a in joint.axis]))
+        R_k = b.let_matrix(mm(R_j, local_R).applyfunc(sp.expand))
+        p_k = b.let_matrix(o + mm(R_j, local_p).applyfunc(sp.expand))
+        z = b.let_matrix(mm(R_j, sp.Matrix([exact(a) for a in joint.axis])))
         if joint.kind == "revolute":
             Si = sp.Matrix.vstack(z, b.let_matrix(cross(o, z)))
         else:
@@ -213,14 +213,14 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
 
     # Tip pose, J (linear rows: velocity of the tip origin) and Jdot.
     Rt, pt = fixed_transform(chain.tool, pf)
-    R_e = b.let_matrix(R_prev * Rt)
-    p_e = b.let_matrix(p_prev + R_prev * pt)
+    R_e = b.let_matrix(mm(R_prev, Rt))
+    p_e = b.let_matrix(p_prev + mm(R_prev, pt))
     cols, dcols = [], []
     for i in range(n):
         w, v0 = sp.Matrix(S[i])[:3, 0], sp.Matrix(S[i])[3:, 0]
         cols.append(sp.Matrix.vstack(b.let_matrix(v0 + cross(w, p_e)), w))
     Jm = sp.Matrix.hstack(*cols)
-    pdot_e = b.let_matrix(Jm[:3, :] * sp.Matrix(qd))
+    pdot_e = b.let_matrix(mm(Jm[:3, :], sp.Matrix(qd)))
     for i in range(n):
         w, dw, dv0 = sp.Matrix(S[i])[:3, 0], sp.Matrix(Sdot[i])[:3, 0], sp.Matrix(Sdot[i])[3:, 0]
         dcols.append(sp.Matrix.vstack(b.let_matrix(dv0 + cross(dw, p_e) + cross(w, pdot_e)), dw))
@@ -280,7 +280,7 @@ def _link_inertia(link: Inertial, index: int, pf: _ParamFactory, standard: bool)
         Io = sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
         return Inertia(m, sp.Matrix([hx, hy, hz]), Io)
     m, com, Ic = _com_inertial(link, index, pf)
-    return Inertia(m, m * com, Ic + m * (dot(com, com) * sp.eye(3) - com * com.T))
+    return Inertia(m, m * com, Ic + m * (dot(com, com) * sp.eye(3) - mm(com, com.T)))
 
 
 def _com_inertial(link: Inertial, index: int, pf: _ParamFactory) -> tuple[sp.Expr, sp.Matrix, sp.Matrix]:
@@ -305,29 +305,29 @@ def _world_body(kin: Kinematics, k: int, pf: _ParamFactory, standard: bool, g: s
         # dh = m v0 + w x h, dIbar = [w]x Ibar - Ibar [w]x + 2 h.v0 1 - v0 h^T - h v0^T.
         local = _link_inertia(link, k + 1, pf, True)
         m = local.m
-        hr = b.let_matrix(R * local.h)
-        RI = b.let_matrix((R * local.Ibar).applyfunc(sp.expand))
+        hr = b.let_matrix(mm(R, local.h))
+        RI = b.let_matrix(mm(R, local.Ibar).applyfunc(sp.expand))
         h = b.let_matrix(m * p + hr)
-        Ibar = _sym(b, RI * R.T + m * (dot(p, p) * sp.eye(3) - p * p.T)
-                    + 2 * dot(p, hr) * sp.eye(3) - p * hr.T - hr * p.T)
+        Ibar = _sym(b, mm(RI, R.T) + m * (dot(p, p) * sp.eye(3) - mm(p, p.T))
+                    + 2 * dot(p, hr) * sp.eye(3) - mm(p, hr.T) - mm(hr, p.T))
         com = Mat(h / m)                          # for reading only; not in the program
-        WI = b.let_matrix(W * Ibar)
+        WI = b.let_matrix(mm(W, Ibar))
         dh = b.let_matrix(m * v0 + cross(w, h))
-        dIbar = _sym(b, WI + WI.T + 2 * dot(h, v0) * sp.eye(3) - v0 * h.T - h * v0.T)
+        dIbar = _sym(b, WI + WI.T + 2 * dot(h, v0) * sp.eye(3) - mm(v0, h.T) - mm(h, v0.T))
         pot = -dot(g, h)
     else:
         m, com_l, Ic = _com_inertial(link, k + 1, pf)
-        c = b.let_matrix(p + R * com_l)
+        c = b.let_matrix(p + mm(R, com_l))
         com = Mat(c)
-        RI = b.let_matrix((R * Ic).applyfunc(sp.expand))
-        Iw = _sym(b, RI * R.T)                                        # about the COM
+        RI = b.let_matrix(mm(R, Ic).applyfunc(sp.expand))
+        Iw = _sym(b, mm(RI, R.T))                                        # about the COM
         h = b.let_matrix(m * c)
-        Ibar = _sym(b, Iw + m * (dot(c, c) * sp.eye(3) - c * c.T))    # about the origin
+        Ibar = _sym(b, Iw + m * (dot(c, c) * sp.eye(3) - mm(c, c.T)))    # about the origin
         # Rate of change of the inertia (zero-mass spatial inertia): dh = m dc,
         # dIbar = [w]x Iw - Iw [w]x + m (2 c.dc 1 - dc c^T - c dc^T).
         dc = b.let_matrix(v0 + cross(w, c))
-        WI = b.let_matrix(W * Iw)
-        dIbar = _sym(b, WI + WI.T + m * (2 * dot(c, dc) * sp.eye(3) - dc * c.T - c * dc.T))
+        WI = b.let_matrix(mm(W, Iw))
+        dIbar = _sym(b, WI + WI.T + m * (2 * dot(c, dc) * sp.eye(3) - mm(dc, c.T) - mm(c, dc.T)))
         dh = b.let_matrix(m * dc)
         pot = -m * dot(g, c)
     body = Inertia(m, h, Ibar)

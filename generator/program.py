@@ -69,6 +69,17 @@ class ProgramBuilder:
         self._assignments.append((sym, expr))
         return sym
 
+    def bind(self, expr: sp.Expr, name: str | None = None) -> sp.Expr:
+        """Bind ``expr`` to a fresh symbol unless it is a number: for outputs whose entries
+        must be symbols of the program (the LaTeX stage differentiates M through them)."""
+        expr = sp.sympify(expr) if not isinstance(expr, sp.Basic) else expr
+        if expr.is_Number:
+            return expr
+        self._count += 1
+        sym = sp.Symbol(name or f"{self._prefix}{self._count}", real=True)
+        self._assignments.append((sym, expr))
+        return sym
+
     def let_all(self, exprs: Iterable[sp.Expr]) -> list[sp.Expr]:
         return [self.let(e) for e in exprs]
 

@@ -33,6 +33,19 @@ import sympy as sp
 from .program import ProgramBuilder
 
 
+def mm(A: sp.MatrixBase, B: sp.MatrixBase) -> sp.Matrix:
+    """A B for the small matrices of the derivation, skipping zero terms (SymPy's own product
+    goes through its domain-matrix machinery, which dominates the derivation's time)."""
+    rows, inner, cols = A.shape[0], A.shape[1], B.shape[1]
+    a, bb = A.tolist(), B.tolist()
+    out = []
+    for i in range(rows):
+        for j in range(cols):
+            out.append(sp.Add(*[a[i][k] * bb[k][j] for k in range(inner)
+                                if a[i][k] != 0 and bb[k][j] != 0]))
+    return sp.Matrix(rows, cols, out)
+
+
 def cross(a: sp.Matrix, b: sp.Matrix) -> sp.Matrix:
     """a x b of two 3-vectors."""
     return sp.Matrix([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
@@ -83,7 +96,7 @@ class Inertia:
     def apply(self, s: sp.Matrix) -> sp.Matrix:
         """The momentum (a force [n; f]) of motion s = [w; v]."""
         w, v = s[:3, 0], s[3:, 0]
-        return sp.Matrix.vstack(self.Ibar * w + cross(self.h, v), self.m * v - cross(self.h, w))
+        return sp.Matrix.vstack(mm(self.Ibar, w) + cross(self.h, v), self.m * v - cross(self.h, w))
 
     def plus(self, other: "Inertia", b: ProgramBuilder) -> "Inertia":
         """The composite of two bodies in the same frame, its 10 numbers bound."""
@@ -105,13 +118,13 @@ class Transform:
             v = b.let_matrix(v - cross(self.r, w))
         if _is_identity(self.R):
             return sp.Matrix.vstack(w, v)
-        return sp.Matrix.vstack(b.let_matrix(self.R.T * w), b.let_matrix(self.R.T * v))
+        return sp.Matrix.vstack(b.let_matrix(mm(self.R.T, w)), b.let_matrix(mm(self.R.T, v)))
 
     def force_to_parent(self, f: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
         """A force [n; f] in child coordinates, seen in the parent frame."""
         n, fl = f[:3, 0], f[3:, 0]
         if not _is_identity(self.R):
-            n, fl = b.let_matrix(self.R * n), b.let_matrix(self.R * fl)
+            n, fl = b.let_matrix(mm(self.R, n)), b.let_matrix(mm(self.R, fl))
         if not _is_zero(self.r):
             n = b.let_matrix(n + cross(self.r, fl))
         return sp.Matrix.vstack(n, fl)
@@ -120,14 +133,14 @@ class Transform:
         """A spatial inertia in child coordinates, about the parent's origin in its axes."""
         m, h, Ibar = body.m, body.h, body.Ibar
         if not _is_identity(self.R):
-            h = b.let_matrix((self.R * h).applyfunc(sp.expand))
-            Ibar = bind_symmetric(b, self.R * Ibar * self.R.T)
+            h = b.let_matrix(mm(self.R, h).applyfunc(sp.expand))
+            Ibar = bind_symmetric(b, mm(mm(self.R, Ibar), self.R.T))
         if _is_zero(self.r):
             return Inertia(m, h, Ibar)
         r = self.r
         h2 = b.let_matrix(h + m * r)
         # Parallel axes: Ibar_p = Ibar + [r]x^T [h]x + [h2]x^T [r]x, [a]x^T [b]x = (a.b) 1 - b a^T.
-        shift = (dot(r, h) + dot(r, h2)) * sp.eye(3) - h * r.T - r * h2.T
+        shift = (dot(r, h) + dot(r, h2)) * sp.eye(3) - mm(h, r.T) - mm(r, h2.T)
         return Inertia(m, h2, bind_symmetric(b, Ibar + shift))
 
 
@@ -170,10 +183,10 @@ def mass_matrix(steps: list[JointStep], bodies: list[Inertia], b: ProgramBuilder
     M = sp.zeros(n, n)
     for j in range(n):
         F = b.let_matrix(comp[j].apply(steps[j].s))
-        M[j, j] = b.let(dot(steps[j].s, F))
+        M[j, j] = b.bind(dot(steps[j].s, F))
         for i in reversed(range(j)):
             F = steps[i + 1].force_to_parent(F, b)
-            M[i, j] = M[j, i] = b.let(dot(steps[i].s, F))
+            M[i, j] = M[j, i] = b.bind(dot(steps[i].s, F))
     return M
 
 
@@ -191,13 +204,13 @@ def _joint_kinematics(step: JointStep, w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix
     fixed, motion = step.fixed, step.motion
     a = _point_acceleration(w, dw, a, fixed.r)
     if not _is_identity(fixed.R):
-        w, dw, a = (b.let_matrix(fixed.R.T * x) for x in (w, dw, a))
+        w, dw, a = (b.let_matrix(mm(fixed.R.T, x)) for x in (w, dw, a))
     else:
         a = b.let_matrix(a)
     axis_w, axis_v = step.s[:3, 0], step.s[3:, 0]
     if _is_zero(axis_v):                                   # revolute: rotation about the axis
         Rq = motion.R
-        w, dw, a = (b.let_matrix(Rq.T * x) for x in (w, dw, a))
+        w, dw, a = (b.let_matrix(mm(Rq.T, x)) for x in (w, dw, a))
         dw = b.let_matrix(dw + axis_w * qdd + cross(w, axis_w) * qd)
         w = b.let_matrix(w + axis_w * qd)
     else:                                                  # prismatic: translation along it
@@ -222,7 +235,7 @@ def newton_euler(steps: list[JointStep], bodies: list[Inertia], qd: tuple[sp.Exp
         w, dw, a = _joint_kinematics(steps[k], w, dw, a, qd[k], qdd[k], b)
         body = bodies[k]
         F = body.m * a + cross(dw, body.h) + cross(w, cross(w, body.h))
-        N = body.Ibar * dw + cross(w, b.let_matrix(body.Ibar * w)) + cross(body.h, a)
+        N = mm(body.Ibar, dw) + cross(w, b.let_matrix(mm(body.Ibar, w))) + cross(body.h, a)
         forces.append(b.let_matrix(sp.Matrix.vstack(N, F)))
     tau = [sp.Integer(0)] * n
     total = forces[n - 1]
