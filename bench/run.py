@@ -12,6 +12,9 @@ For each robot (default: panda sawyer baxter_left ur5) it prints, side by side i
     headers or Eigen's are not installed), beside Pinocchio's native figures quoted in issue 5;
   * batch evaluation of 10,000 states (us per state, conversions included);
   * operation counts beside SymPyBotics' figures, and the end-to-end generation time;
+  * the strongest peer of generated code, Pinocchio-CasADi (bench/peer.py: Pinocchio's
+    algorithms on casadi::SX, built here once; skipped with a message when the headers are
+    missing): operation counts and native times of M, C, G, J, Jdot, inverse and forward dynamics;
 and the machine it ran on. Every time is the median over repeated runs.
 
 Pinocchio and example-robot-data are test dependencies (pip install -e .[test]); nothing is
@@ -47,6 +50,8 @@ import generator  # noqa: E402
 from generator.build import generated_dir  # noqa: E402
 from generator.toolchain import cflags, compiler  # noqa: E402
 from generator.model import Model  # noqa: E402
+
+import peer  # noqa: E402  (bench/peer.py)
 
 DEFAULT_ROBOTS = ["panda", "sawyer", "baxter_left", "ur5"]
 BATCH_STATES = 10_000
@@ -274,6 +279,10 @@ class RobotResult:
     native_pin_note: str = ""
     batch_threads: int = 1
     batch_single: dict[str, float] = field(default_factory=dict)
+    peer_ops: dict[str, int] = field(default_factory=dict)     # Pinocchio-CasADi, cse
+    peer_c: dict[str, float] = field(default_factory=dict)     # its native times [s]
+    peer_deviation: float | None = None
+    peer_note: str = ""
 
 
 def pinocchio_calls(oracle: Any, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> dict[str, list[tuple[str, str, dict]]]:
@@ -363,7 +372,24 @@ def time_generation(robot: str) -> dict[str, float]:
     return {"total": total, **timings}
 
 
-def bench_robot(robot: str, args: argparse.Namespace, pin_exe: Path | None, pin_note: str) -> RobotResult:
+def bench_peer(res: RobotResult, oracle: Any, states: list, exe: Path, rounds: int,
+               repeats: int) -> list[dict[str, float]]:
+    """Operation counts, agreement and native times (one dict per round) of the
+    Pinocchio-CasADi peer (bench/peer.py) on the oracle's model."""
+    from generator.casadi_functions import count_operations
+    functions, res.peer_ops, res.peer_deviation = peer.peer_results(
+        exe, oracle, states, write_pin_model, count_operations)
+    with tempfile.TemporaryDirectory() as tmp:
+        lib = peer.peer_library(functions, Path(tmp), compiler(), cflags())
+        out = []
+        for _ in range(rounds):
+            text = run([str(our_harness()), str(lib), "peer", str(repeats), *peer.QUANTITIES])
+            out.append({line.split()[0]: float(line.split()[1]) * 1e-9 for line in text.splitlines()})
+    return out
+
+
+def bench_robot(robot: str, args: argparse.Namespace, pin_exe: Path | None, pin_note: str,
+                peer_exe: Path | None = None, peer_note: str = "") -> RobotResult:
     from oracle import oracle_from_file
     model = generator.load(robot, verbose=False)
     oracle = oracle_from_file(Path(model.manifest.source))
@@ -399,6 +425,15 @@ def bench_robot(robot: str, args: argparse.Namespace, pin_exe: Path | None, pin_
                 res.native_pin_note = str(exc).splitlines()[0]
     native = median_of_rounds(native_rounds)
     pin_native = median_of_rounds(pin_rounds)
+    res.peer_note = peer_note
+    if peer_exe is not None:
+        print(f"  Pinocchio-CasADi peer for {robot} ...", file=sys.stderr, flush=True)
+        try:
+            rounds = bench_peer(res, oracle, states, peer_exe,
+                                0 if args.no_native else args.native_rounds, args.native_repeats)
+            res.peer_c = median_of_rounds(rounds)
+        except (ValueError, RuntimeError, subprocess.SubprocessError) as exc:
+            res.peer_note = str(exc).splitlines()[0]
 
     if not args.no_batch:
         print(f"  batch {robot} ...", file=sys.stderr, flush=True)
@@ -570,6 +605,7 @@ def report(results: list[RobotResult], info: dict[str, str], args: argparse.Name
             out.append("issue 5's figures for Pinocchio from Python on this machine class: " +
                        ", ".join(f"{k} {v:g}" for k, v in ISSUE_PYTHON_PIN.items()) +
                        " us (the 'pin py' column is Pinocchio measured here, in this run)")
+        out.extend(peer_report(r))
         if r.generation:
             g = r.generation
             parts = ", ".join(f"{k} {g[k]:.2f}" for k in ("kinematics", "dynamics", "casadi", "emit", "compile")
@@ -578,6 +614,26 @@ def report(results: list[RobotResult], info: dict[str, str], args: argparse.Name
         out.append("")
     out.append(targets(results))
     return "\n".join(out)
+
+
+def peer_report(r: RobotResult) -> list[str]:
+    """The table against Pinocchio-CasADi: operations (both with cse, the project's counter)
+    and native times (the same harness and compiler flags)."""
+    if not r.peer_ops:
+        return [f"Pinocchio-CasADi: not measured ({r.peer_note or 'not built'})"]
+    rows = []
+    by_name = {row.quantity: row for row in r.rows}
+    for name in peer.QUANTITIES:
+        row = by_name.get(name)
+        ours_ops, ours_c = (row.ops, row.ours_c) if row else (None, None)
+        theirs = r.peer_ops.get(name)
+        rows.append([name, "-" if ours_ops is None else f"{ours_ops:,}", f"{theirs:,}",
+                     ratio(ours_ops, theirs), us(ours_c, 3), us(r.peer_c.get(name), 3),
+                     ratio(ours_c, r.peer_c.get(name))])
+    dev = "-" if r.peer_deviation is None else f"{r.peer_deviation:.1e}"
+    return [f"against Pinocchio-CasADi (Pinocchio's algorithms on casadi::SX, crba/aba LOCAL, cse; "
+            f"largest relative difference from Python Pinocchio {dev}):",
+            table(["quantity", "ours ops", "peer ops", "ratio", "ours C", "peer C", "ratio"], rows)]
 
 
 def targets(results: list[RobotResult]) -> str:
@@ -620,6 +676,13 @@ def targets(results: list[RobotResult]) -> str:
             values += [v * 1e6 for q, v in per.items() if v is not None and q in (*single, "all")]
         check(f"batch of {BATCH_STATES:,} states per state ({label}), M ... all", max(values, default=None),
               1.5, " us")
+    for name in peer.QUANTITIES:
+        worst = [row.ops / r.peer_ops[name] for r in results for row in r.rows
+                 if row.quantity == name and row.ops and r.peer_ops.get(name)]
+        check(f"{name} operations vs Pinocchio-CasADi (issue 11), ratio", max(worst, default=None), 0.8)
+        worst = [row.ours_c / r.peer_c[name] for r in results for row in r.rows
+                 if row.quantity == name and row.ours_c and r.peer_c.get(name)]
+        check(f"{name} native time vs Pinocchio-CasADi (issue 11), ratio", max(worst, default=None), 0.8)
     gen = [r.generation["total"] for r in results if r.generation and r.n >= 7]
     check("generation of a 7-joint arm, end to end", max(gen, default=None), 30.0, " s")
     return "\n".join(lines) + "\n"
@@ -650,6 +713,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-native", action="store_true", help="skip the C harnesses")
     parser.add_argument("--no-native-pinocchio", action="store_true")
     parser.add_argument("--no-batch", action="store_true")
+    parser.add_argument("--no-peer", action="store_true", help="skip the Pinocchio-CasADi peer")
     parser.add_argument("--no-generation", action="store_true", help="skip timing a fresh build")
     parser.add_argument("--flags", action="store_true",
                         help=f"also compare compiler flags {FLAG_VARIANTS} on the first robot")
@@ -678,7 +742,12 @@ def main(argv: list[str] | None = None) -> int:
     pin_exe, pin_note = None, "--no-native-pinocchio"
     if not (args.no_native or args.no_native_pinocchio):
         pin_exe, pin_note = pin_native_harness()
-    results = [bench_robot(robot, args, pin_exe, pin_note) for robot in args.robots]
+    peer_exe, peer_note = None, "--no-peer"
+    if not args.no_peer:
+        peer_exe, peer_note = peer.peer_generator(pin_prefix(), compile_cached, cache_dir())
+        if peer_exe is None:
+            print(f"Pinocchio-CasADi peer skipped: {peer_note}", file=sys.stderr, flush=True)
+    results = [bench_robot(robot, args, pin_exe, pin_note, peer_exe, peer_note) for robot in args.robots]
     text = report(results, info, args, (load_start, os.getloadavg()))
     variants = compare_flags(args.robots[0], args) if args.flags else None
     if variants:
