@@ -13,7 +13,8 @@ Lagrangian terms, grouped so that the expressions stay small:
 
 * Kinetic energy T = 1/2 sum_k V_k^T I_k V_k = 1/2 qd^T M qd, hence
   M = sum_k J_k^T I_k J_k, and regrouping the sum by composite bodies Ic_j = sum_{k>=j} I_k
-  gives M_ij = S_i^T Ic_j S_j for i <= j.
+  gives M_ij = S_i^T Ic_j S_j for i <= j. The emitted M evaluates exactly this sum with the
+  composite bodies in joint frames (recursions.py), where it takes far fewer operations.
 * Potential energy V = -sum_k m_k g . c_k, so G_i = dV/dq_i = -S_i^T [hc_i x g; mc_i g] with
   the composite mass mc_i and first moment hc_i of the bodies beyond joint i.
 * C in Christoffel form, C_kj = sum_i 1/2 (dM_kj/dq_i + dM_ki/dq_j - dM_ij/dq_k) qd_i. With
@@ -26,9 +27,9 @@ Lagrangian terms, grouped so that the expressions stay small:
   Bc_j = 1/2 (sum_{k>=j} dI_k/dt + (sum_{k>=j} I_k V_k) xbar*). dI_k/dt has the structure of
   a spatial inertia with zero mass, so its composite is a sum of 9 numbers per body.
 
-* Inverse dynamics and the bias C qd + G also come by Newton-Euler over the same quantities,
-  f_k = I_k a_k + V_k x* (I_k V_k), tau_i = S_i . sum_{k>=i} f_k, with the base accelerated by
-  -g: about half the operations of M qdd + C qd + G, against which the check compares it.
+* The rigid-body inverse dynamics M qdd + C qd + G and the bias C qd + G come by Newton-Euler
+  in joint frames (recursions.py), about half the operations of M qdd + C qd + G; the check
+  compares the two.
 
 The check stage and the tests verify all of this against finite differences of independently
 computed kinematics and energies, and against Pinocchio.

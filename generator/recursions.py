@@ -16,9 +16,12 @@ frame in its parent: R its axes and r its origin, both in parent coordinates.
 
 * Composite rigid bodies (Featherstone 6.2): Ic_k = I_k + sum over children of X^T Ic X; then
   F = Ic_j s_j and M_ij = s_i . (X_{i+1}^T ... X_j^T F) for i <= j.
-* Newton-Euler (Featherstone 5.3): v_k = X_k v_{k-1} + s_k qd_k,
-  a_k = X_k a_{k-1} + s_k qdd_k + v_k x s_k qd_k with the base accelerated by -g,
-  f_k = I_k a_k + v_k x* (I_k v_k); tau_k = s_k . (f_k + X_{k+1}^T (...)), from the tip down.
+* Newton-Euler in its classical form (Luh, Walker and Paul, "On-line computational scheme for
+  mechanical manipulators", J. Dyn. Sys. Meas. Control 102(2), 1980): angular velocity w_k,
+  angular acceleration dw_k and the acceleration a_k of frame k's origin, the base accelerated
+  by -g; body forces about the origin F_k = m a + dw x h + w x (w x h), moments
+  N_k = Ibar dw + w x (Ibar w) + h x a; tau_k = s_k . (f_k + X_{k+1}^T (...)), tip to base.
+  No linear velocities are needed, which saves a third of the spatial form's operations.
 
 These are the same M and rigid-body joint torques as the Lagrangian composite-body forms in
 derive.py, computed with far fewer operations; the tests compare both with Pinocchio.
@@ -237,27 +240,6 @@ def newton_euler(steps: list[JointStep], bodies: list[Inertia], qd: tuple[sp.Exp
         F = body.m * a + cross(dw, body.h) + cross(w, cross(w, body.h))
         N = mm(body.Ibar, dw) + cross(w, b.let_matrix(mm(body.Ibar, w))) + cross(body.h, a)
         forces.append(b.let_matrix(sp.Matrix.vstack(N, F)))
-    tau = [sp.Integer(0)] * n
-    total = forces[n - 1]
-    for k in reversed(range(n)):
-        if k < n - 1:
-            total = b.let_matrix(forces[k] + steps[k + 1].force_to_parent(total, b))
-        tau[k] = b.let(dot(steps[k].s, total))
-    return sp.Matrix(tau)
-
-
-def newton_euler_spatial(steps: list[JointStep], bodies: list[Inertia], qd: tuple[sp.Expr, ...],
-                 qdd: tuple[sp.Expr, ...], g: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
-    """Rigid-body joint torques (n x 1) [N m or N] for qd, qdd, gravity g in the base frame."""
-    n = len(bodies)
-    v = sp.zeros(6, 1)
-    a = sp.Matrix.vstack(sp.zeros(3, 1), -g)
-    forces = []
-    for k in range(n):
-        s = steps[k].s
-        v = b.let_matrix(steps[k].motion_to_child(v, b) + s * qd[k])
-        a = b.let_matrix(steps[k].motion_to_child(a, b) + s * qdd[k] + motion_cross(v, s) * qd[k])
-        forces.append(b.let_matrix(bodies[k].apply(a) + force_cross(v, bodies[k].apply(v))))
     tau = [sp.Integer(0)] * n
     total = forces[n - 1]
     for k in reversed(range(n)):
