@@ -255,6 +255,8 @@ class Dynamics:
     rigid_tau: Mat                # rigid-body M qdd + C qd + G (n x 1) by Newton-Euler; no
                                   # armature or friction (joint_law.py adds them)
     rigid_bias: Mat               # rigid-body C qd + G (n x 1), rigid_tau at qdd = 0
+    M_shared: Mat                 # M again, as S_i . Ic_j S_j over the base-frame composite
+                                  # bodies of C: cheaper where C is computed anyway (all)
 
 
 @dataclass(frozen=True)
@@ -360,14 +362,17 @@ def _gravity_torques(kin: Kinematics, comp: list[Inertia], g: sp.Matrix, b: Prog
 
 
 def _christoffel(kin: Kinematics, comp: list[Inertia], dcomp: list[Inertia],
-                 hcomp: list[sp.Matrix], b: ProgramBuilder) -> sp.Matrix:
-    """C in Christoffel form over composite bodies (module docstring)."""
+                 hcomp: list[sp.Matrix], b: ProgramBuilder) -> tuple[sp.Matrix, sp.Matrix]:
+    """C in Christoffel form over composite bodies (module docstring), and M_ij = S_i . Ic_j S_j
+    from the same momenta Ic_j S_j."""
     n = kin.n
     S = [sp.Matrix(s) for s in kin.S]
     Sd = [sp.Matrix(s) for s in kin.Sdot]
-    C = sp.zeros(n, n)
+    C, M = sp.zeros(n, n), sp.zeros(n, n)
     for j in range(n):
         F = b.let_matrix(comp[j].apply(S[j]))                  # Ic_j S_j
+        for i in range(j + 1):
+            M[i, j] = M[j, i] = b.bind(dot(S[i], F))
         U = dcomp[j].apply(S[j])                               # dIc_j/dt S_j
         Wf = force_cross(S[j], hcomp[j])                       # S_j x* hc_j
         P = b.let_matrix(comp[j].apply(Sd[j]) + (U + Wf) / 2)   # Ic_j dS_j + Bc_j S_j
@@ -376,7 +381,7 @@ def _christoffel(kin: Kinematics, comp: list[Inertia], dcomp: list[Inertia],
             C[i, j] = b.let(dot(S[i], P))
             if i < j:
                 C[j, i] = b.let(dot(F, Sd[i]) + dot(Q, S[i]))
-    return C
+    return C, M
 
 
 def joint_steps(kin: Kinematics, pf: _ParamFactory, b: ProgramBuilder) -> list[JointStep]:
@@ -461,7 +466,7 @@ def dynamics(kin: Kinematics, standard_parameters: bool = False) -> Dynamics:
     world = [_world_body(kin, k, pf, standard_parameters, g, b) for k in range(n)]
     comp, dcomp, hcomp = _world_composites(world, b)
     G = _gravity_torques(kin, comp, g, b)
-    C = _christoffel(kin, comp, dcomp, hcomp, b)
+    C, M_shared = _christoffel(kin, comp, dcomp, hcomp, b)
 
     steps = joint_steps(kin, pf, b)
     bodies = joint_frame_bodies(kin, pf, standard_parameters, b)
@@ -472,7 +477,7 @@ def dynamics(kin: Kinematics, standard_parameters: bool = False) -> Dynamics:
     params = Parameters(kin.parameters.symbolic or standard_parameters, tuple(pf.values.items()))
     return Dynamics(kin, params, b.freeze(), Mat(M), Mat(C), Mat(G),
                     tuple(w.com for w in world), tuple(w.kinetic for w in world),
-                    tuple(w.potential for w in world), Mat(g), qdd, Mat(tau), Mat(bias))
+                    tuple(w.potential for w in world), Mat(g), qdd, Mat(tau), Mat(bias), Mat(M_shared))
 
 
 def _gravity(chain: Chain, pf: _ParamFactory) -> sp.Matrix:
