@@ -137,7 +137,7 @@ class Transform:
         m, h, Ibar = body.m, body.h, body.Ibar
         if not _is_identity(self.R):
             h = b.let_matrix(mm(self.R, h).applyfunc(sp.expand))
-            Ibar = bind_symmetric(b, mm(mm(self.R, Ibar), self.R.T))
+            Ibar = _rotate_inertia(self.R, Ibar, b)
         if _is_zero(self.r):
             return Inertia(m, h, Ibar)
         r = self.r
@@ -145,6 +145,31 @@ class Transform:
         # Parallel axes: Ibar_p = Ibar + [r]x^T [h]x + [h2]x^T [r]x, [a]x^T [b]x = (a.b) 1 - b a^T.
         shift = (dot(r, h) + dot(r, h2)) * sp.eye(3) - mm(h, r.T) - mm(r, h2.T)
         return Inertia(m, h2, bind_symmetric(b, Ibar + shift))
+
+
+def _fixed_axis(R: sp.Matrix) -> int | None:
+    """k when R is a rotation about the coordinate axis e_k (row and column k are e_k)."""
+    for k in range(3):
+        if R[k, k] == 1 and all(R[k, j] == 0 and R[j, k] == 0 for j in range(3) if j != k):
+            return k
+    return None
+
+
+def _rotate_inertia(R: sp.Matrix, Ibar: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
+    """R Ibar R^T, bound. About a coordinate axis e_k the trace of the other two diagonal
+    entries is unchanged, so the second of them is that trace minus the first."""
+    full = mm(mm(R, Ibar), R.T)
+    k = _fixed_axis(R)
+    if k is None:
+        return bind_symmetric(b, full)
+    i, j = (x for x in range(3) if x != k)
+    out = sp.zeros(3, 3)
+    for r in range(3):
+        for c in range(r, 3):
+            if (r, c) != (j, j):
+                out[r, c] = out[c, r] = b.let(sp.expand(full[r, c]))
+    out[j, j] = b.let(Ibar[i, i] + Ibar[j, j] - out[i, i])
+    return out
 
 
 @dataclass(frozen=True)
