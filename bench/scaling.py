@@ -49,8 +49,8 @@ def chain_yaml(n: int) -> str:
         d, a = float(rng.uniform(0.05, 0.3)), (0.0 if i % 2 == 0 else float(rng.uniform(0.1, 0.4)))
         mass = float(rng.uniform(0.5, 4.0))
         com = [float(x) for x in rng.uniform(-0.1, 0.1, 3)]
-        ixx, iyy, izz = (float(x) for x in rng.uniform(0.005, 0.02, 3))
-        izz = min(izz, 0.99 * (ixx + iyy))
+        # each principal moment in [0.01, 0.02] kg m^2: any two add up to at least the third
+        ixx, iyy, izz = (float(x) for x in rng.uniform(0.01, 0.02, 3))
         rows.append(f"""  - name: j{i + 1}
     type: revolute
     d: {d!r}
