@@ -148,14 +148,14 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
     coulomb = ca.DM([j.coulomb for j in chain.joints])
     # Newton-Euler terms (the check compares them with M qdd + C qd + G); the joint law adds
     # armature and friction (joint_law.py, the one definition).
-    bias = mat(dyn.bias)
-    tau_id = joint_law.inverse_dynamics(mat(dyn.tau), qdd, qd, armature, viscous, coulomb, ca.sign)
+    bias = mat(dyn.rigid_bias)
+    tau_id = joint_law.inverse_dynamics(mat(dyn.rigid_tau), qdd, qd, armature, viscous, coulomb, ca.sign)
     qdd_fd = _cholesky_solve(M + ca.diag(armature),
                              joint_law.forward_dynamics_rhs(tau, bias, qd, viscous, coulomb, ca.sign))
     outputs: dict[str, tuple[ca.SX, ...]] = {
         "fk": (fk,), "J": (J,), "Jdot": (Jdot,), "M": (M,), "C": (C,), "G": (G,),
         "bias": (bias,), "inverse_dynamics": (tau_id,), "forward_dynamics": (qdd_fd,),
-        "all": (M, C, G, J, Jdot, fk),
+        "all": (mat(dyn.M_shared), C, G, J, Jdot, fk),   # M from C's own quantities
     }
     return CoreExpressions({"q": q, "qd": qd, "qdd": qdd, "tau": tau}, outputs, armature)
 
@@ -178,8 +178,9 @@ def make_spec(robot: str, dims: Dims | int, definition: FunctionDef, inputs: lis
     for (name, shape), y in zip(shapes, outputs):
         if tuple(y.shape) != shape:
             raise BuildError(f"{d.name}: output {name} has shape {y.shape}, declared {shape}")
+    # cse: equal subexpressions built along different paths of the derivation become one node.
     f = ca.Function(f"{robot}_{d.name}", inputs, [ca.densify(y) for y in outputs],
-                    [a.name for a in d.inputs], [a.name for a in d.outputs])
+                    [a.name for a in d.inputs], [a.name for a in d.outputs], {"cse": True})
     return FunctionSpec(d.name, f, d.input_sizes(dims), shapes, d.doc, d.vector_flags)
 
 
