@@ -69,6 +69,10 @@ class Manifest:
     data: dict[str, Any] = field(default_factory=dict)       # numbers of the group (parameters...)
     format_version: int = FORMAT_VERSION
 
+    def get(self, name: str, default: Any = None) -> Any:
+        """A field by name, as dict.get (for scripts written against the JSON manifest)."""
+        return getattr(self, name, default) if name in {f.name for f in fields(self)} else default
+
     def key(self) -> dict[str, Any]:
         """The part that decides whether the build is up to date."""
         return {"format_version": self.format_version, "description_hash": self.description_hash,
