@@ -9,6 +9,7 @@ anything else is a bug and fails loudly.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import casadi as ca
 import sympy as sp
@@ -117,6 +118,22 @@ class CoreExpressions:
     armature: ca.DM
 
 
+def translate_program(dyn: Dynamics, env: dict[sp.Symbol, ca.SX]) -> Callable[[sp.MatrixBase], ca.SX]:
+    """Translate every assignment of the derivation's program into ``env`` (which holds the
+    inputs' SX symbols); returns the translator of a matrix of the derivation to a dense SX."""
+    for sym, expr in dyn.program.assignments:
+        env[sym] = _translate(expr, env)
+
+    def mat(m: sp.MatrixBase) -> ca.SX:
+        out = ca.SX(m.rows, m.cols)
+        for i in range(m.rows):
+            for j in range(m.cols):
+                out[i, j] = _translate(m[i, j], env)
+        return ca.densify(out)
+
+    return mat
+
+
 def core_expressions(dyn: Dynamics) -> CoreExpressions:
     """Translate the numeric derivation and apply the joint law (joint_law.py)."""
     kin = dyn.kinematics
@@ -131,16 +148,7 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
         env[kin.q[i]] = q[i]
         env[kin.qd[i]] = qd[i]
         env[dyn.qdd[i]] = qdd[i]
-    for sym, expr in dyn.program.assignments:
-        env[sym] = _translate(expr, env)
-
-    def mat(m: sp.MatrixBase) -> ca.SX:
-        out = ca.SX(m.rows, m.cols)
-        for i in range(m.rows):
-            for j in range(m.cols):
-                out[i, j] = _translate(m[i, j], env)
-        return ca.densify(out)
-
+    mat = translate_program(dyn, env)
     M, C, G = mat(dyn.M), mat(dyn.C), mat(dyn.G)
     J, Jdot, fk = mat(kin.J), mat(kin.Jdot), mat(kin.fk)
     armature = ca.DM([j.armature for j in chain.joints])
@@ -194,11 +202,9 @@ def symbolic_operation_counts(dyn: Dynamics) -> dict[str, int]:
     env: dict[sp.Symbol, ca.SX] = {}
     for sym in (*kin.q, *kin.qd, *dyn.qdd, *(p for p, _ in dyn.parameters.values)):
         env[sym] = ca.SX.sym(sym.name)
-    for sym, expr in dyn.program.assignments:
-        env[sym] = _translate(expr, env)
-    inputs = [env[s] for s in env if s not in dict(dyn.program.assignments)]
+    inputs = list(env.values())
+    mat = translate_program(dyn, env)
     out = {}
     for name, m in (("M", dyn.M), ("C", dyn.C), ("G", dyn.G)):
-        expr = ca.vertcat(*[_translate(x, env) for x in m])
-        out[name] = count_operations(ca.Function(name, inputs, [expr]))
+        out[name] = count_operations(ca.Function(name, inputs, [ca.vec(mat(m))]))
     return out

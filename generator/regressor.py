@@ -23,7 +23,7 @@ import numpy as np
 import sympy as sp
 
 from . import joint_law
-from .casadi_functions import _cholesky_solve, _translate, count_operations
+from .casadi_functions import _cholesky_solve, count_operations, translate_program
 from .derive import Dynamics, dynamics, kinematics
 from .description import Chain
 from .errors import BuildError
@@ -65,16 +65,7 @@ def _translate_standard(dyn: Dynamics) -> _Symbols:
     env: dict[sp.Symbol, ca.SX] = {by_name[nm]: pi[k] for k, nm in enumerate(names)}
     for i in range(n):
         env[kin.q[i]], env[kin.qd[i]], env[dyn.qdd[i]] = q[i], qd[i], qdd[i]
-    for sym, expr in dyn.program.assignments:
-        env[sym] = _translate(expr, env)
-
-    def mat(m: sp.MatrixBase) -> ca.SX:
-        out = ca.SX(m.rows, m.cols)
-        for i in range(m.rows):
-            for j in range(m.cols):
-                out[i, j] = _translate(m[i, j], env)
-        return ca.densify(out)
-
+    mat = translate_program(dyn, env)
     return _Symbols(q, qd, qdd, pi, pj, mat(dyn.M), mat(dyn.C), mat(dyn.G), mat(dyn.rigid_tau),
                     mat(dyn.rigid_bias))
 
