@@ -25,12 +25,14 @@ import time
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import TYPE_CHECKING, Any, Callable, Iterator
 
-from . import manifest as manifest_mod, robots, toolchain
-from .description import Chain
+from . import locate, manifest as manifest_mod, toolchain
 from .errors import BuildError, GeneratorError
 from .manifest import FORMAT_VERSION, Manifest
+
+if TYPE_CHECKING:                     # the description stage is imported when a build is read
+    from .description import Chain
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 
@@ -190,6 +192,7 @@ def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
              xacro: bool = False) -> BuildResult:
     """Generate (or reuse) the build of ``robot`` in ``out``/<robot> (default generated/)."""
     t0 = time.perf_counter()
+    from . import robots
     package_paths, xacro = robots.effective_source_options(package_paths, xacro)
     chain = robots.read(robot, base, tip, check_dynamics=False,   # checked below if we build
                         inertia_check=inertia_check, package_paths=package_paths, xacro=xacro)
@@ -254,7 +257,8 @@ def input_hashes(chain: Chain, request: dict[str, Any]) -> dict[str, str]:
         return {}
     files = [source]
     if source.suffix.lower() != ".urdf":
-        data = robots.load_yaml(source)
+        from .robots import load_yaml
+        data = load_yaml(source)
         if isinstance(data.get("urdf"), str):
             files.append((source.parent / data["urdf"]).resolve())
     return {str(f): manifest_mod.file_hash(f) for f in files}
@@ -270,7 +274,7 @@ def cached_build(robot: str | Path, out: str | Path | None = None,
     content hashes, and generator, tools, request and artifacts must match.
     """
     try:
-        path = robots.resolve(robot)
+        path = locate.resolve(robot)
     except GeneratorError:
         return None
     if path.suffix.lower() not in (".yaml", ".yml", ".urdf"):
@@ -316,6 +320,7 @@ def generate_group(core: Path, group: str, manifest: Manifest, verbose: bool = F
     Serialized with the core build by the same lock, so a rebuild of the core never races it.
     """
     request = manifest.request or {}
+    from . import robots
     chain = robots.read(manifest.source, request.get("base"), request.get("tip"),
                         check_dynamics=False, inertia_check=request.get("inertia_check"),
                         package_paths=request.get("package_paths"),

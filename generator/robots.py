@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextvars
-import difflib
 import os
 import re
 from contextlib import contextmanager
@@ -18,8 +17,7 @@ from .dh import read_dh
 from .errors import DescriptionError, UnknownRobotError
 from .urdf import chain_from_urdf, joint_extras, parse_urdf
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
-SUFFIXES = (".yaml", ".yml", ".urdf", ".xacro", ".xml")
+from .locate import REPO_ROOT, SUFFIXES, available, resolve, robots_dir  # noqa: F401 (re-exported)
 # The inertia check mode chosen on the command line for the duration of one command (read by
 # `read` when no explicit inertia_check= is given); see inertia_check_default.
 _INERTIA_CHECK: contextvars.ContextVar[str | None] = contextvars.ContextVar("inertia_check",
@@ -81,50 +79,6 @@ def _info(data: dict[str, Any], path: Path) -> tuple[tuple[str, str], ...]:
                 raise DescriptionError(path, key, "expected a string (free text)")
             out.append((key, data[key]))
     return tuple(out)
-
-
-def robots_dir() -> Path:
-    """The folder of robot descriptions; $ROBOTGEN_ROBOTS_DIR moves it.
-
-    In a source checkout (pyproject.toml next to generator/) it is the repository's robots/;
-    in an installed package it is the copy shipped as package data (generator/robot_files/).
-    """
-    env = os.environ.get("ROBOTGEN_ROBOTS_DIR")
-    if env:
-        return Path(env)
-    if (REPO_ROOT / "pyproject.toml").is_file() and (REPO_ROOT / "robots").is_dir():
-        return REPO_ROOT / "robots"
-    return Path(__file__).resolve().parent / "robot_files"
-
-
-def available() -> list[str]:
-    """Names of the robots in robots/ (one YAML file each)."""
-    return sorted(p.stem for p in robots_dir().glob("*.yaml"))
-
-
-def resolve(robot: str | Path) -> Path:
-    """The description file of a robot name or path."""
-    text = str(robot)
-    path = Path(text)
-    if not text.isprintable() or len(text) > 4096:
-        raise UnknownRobotError(f"{text!r:.200}: a robot name or path must be printable text "
-                                "(no newline or control character) of at most 4096 characters")
-    if path.suffix.lower() in SUFFIXES or os.sep in text:
-        if path.suffix.lower() not in SUFFIXES:
-            raise UnknownRobotError(f"{text!r:.200}: a description file must end in "
-                                    f"{', '.join(SUFFIXES)} (got {path.suffix[:40]!r})")
-        if not path.is_file():
-            raise UnknownRobotError(f"{text}: no such description file")
-        return path.resolve()
-    candidate = robots_dir() / f"{text}.yaml"
-    if candidate.is_file():
-        return candidate
-    known = available()
-    close = difflib.get_close_matches(text, known, n=3, cutoff=0.6)
-    hint = f"did you mean {' or '.join(repr(c) for c in close)}? " if close else ""
-    names = ", ".join(known) or "(none)"
-    raise UnknownRobotError(f"unknown robot {text!r}; {hint}robots in {robots_dir()}: {names}; "
-                            "or give a path to a .yaml or .urdf file")
 
 
 class _DescriptionLoader(yaml.SafeLoader):

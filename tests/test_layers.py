@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parent.parent
 LAYERS: dict[str, int] = {}
 for layer, modules in enumerate([
     # 0 description: reading and validating robot files; shared light helpers
-    ["errors", "escape", "transforms", "description", "dh", "urdf", "robots", "validate",
+    ["errors", "escape", "locate", "transforms", "description", "dh", "urdf", "robots", "validate",
      "machine", "joint_law", "functions", "arith", "xacro_input", "mjcf", "urdf_writer",
      "parameters"],
     # 1 derivation (SymPy)
@@ -36,7 +36,7 @@ for layer, modules in enumerate([
         LAYERS[module] = layer
 
 # Modules whose module-level imports must not pull in the generator's heavy machinery.
-LIGHT = {"errors", "escape", "transforms", "description", "dh", "urdf", "robots", "validate",
+LIGHT = {"errors", "escape", "locate", "transforms", "description", "dh", "urdf", "robots", "validate",
          "machine", "joint_law", "functions", "arith", "manifest", "build", "model",
          "__init__", "toolchain"}
 HEAVY = {"sympy", "casadi", "jinja2", "mujoco", "xacro", "scipy", "matplotlib"}

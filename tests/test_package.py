@@ -96,7 +96,7 @@ def test_cli_generate_shows_progress(tmp_path, capfd):
 
 
 def test_builds_go_to_the_user_cache_outside_a_checkout(monkeypatch, tmp_path):
-    from generator import build, robots
+    from generator import build, locate as robots     # robots_dir lives in generator/locate.py
     fake = tmp_path / "site-packages"
     (fake / "generator").mkdir(parents=True)
     monkeypatch.setattr(build, "REPO_ROOT", fake)
