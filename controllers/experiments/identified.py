@@ -83,7 +83,8 @@ def plot(loop: IdentifiedLoop, path: Path) -> Path:
     ax.set_ylabel("tip position error [mm]")
     ax.set_yscale("log")
     first = next(iter(loop.runs.values()))
-    ax.set_title("Computed torque with the nominal, identified and exact model\n"
+    ax.set_title("Computed torque with the nominal, identified and exact model; the plant is the "
+                 "true robot\n(its description holds the perturbation and payload) - "
                  + first.result.options.describe(first.result.output), fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
