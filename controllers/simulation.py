@@ -28,6 +28,7 @@ import numpy as np
 from generator import joint_law
 
 from .base import Controller, ControllerError, RobotModel, require_model
+from .discrete import rk4_substeps
 from .references import ReferenceSource
 
 __all__ = ["SimulationError", "PlantOptions", "SimulationResult", "simulate", "TorquePlant", "VelocityLoop",
@@ -233,16 +234,7 @@ class TorquePlant:
 
     def step(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
         """One classical RK4 step of length h [s] with tau held constant."""
-        f = self.accel
-        a1 = f(q, qd, tau)
-        q2, v2 = q + 0.5 * h * qd, qd + 0.5 * h * a1
-        a2 = f(q2, v2, tau)
-        q3, v3 = q + 0.5 * h * v2, qd + 0.5 * h * a2
-        a3 = f(q3, v3, tau)
-        q4, v4 = q + h * v3, qd + h * a3
-        a4 = f(q4, v4, tau)
-        return (q + (h / 6.0) * (qd + 2.0 * v2 + 2.0 * v3 + v4),
-                qd + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
+        return rk4_substeps(self.accel, q, qd, tau, h, 1)
 
 
 class VelocityLoop:
