@@ -7,6 +7,7 @@ Cheap on purpose: :func:`tool_versions` (part of the build key, computed on ever
 
 from __future__ import annotations
 
+import json
 import os
 import platform
 import shutil
@@ -155,46 +156,36 @@ def jobs() -> int:
 
 
 def run_all(commands: list[list[str]], what: str) -> None:
-    """Run compiler commands, jobs() at a time, in the order given (put the largest first);
-    BuildError with the first failure's output.
+    """Run compiler commands, jobs() at a time (put the largest first; the next starts as soon
+    as any ends); BuildError with the first failure's output.
 
-    Each runs under _reaper.py, in a process group that is killed when this process dies (even
-    by kill -9) or when this call is interrupted.
+    One _reaper.py process runs the whole batch, each command in a process group that is killed
+    when this process dies (even by kill -9) or when this call is interrupted.
     """
-    wrap = [sys.executable, "-I", "-S", str(_REAPER), str(os.getpid()), "--"]
-    pending = list(commands)
-    running: list[tuple[list[str], subprocess.Popen[str]]] = []
-    failures: list[tuple[list[str], str]] = []
+    if not commands:
+        return
+    cmd = [sys.executable, "-I", "-S", str(_REAPER), str(os.getpid()), str(jobs()),
+           str(COMPILE_TIMEOUT_S)]
     try:
-        while pending or running:
-            while pending and len(running) < jobs() and not failures:
-                cmd = pending.pop(0)
-                running.append((cmd, subprocess.Popen(wrap + cmd, stdout=subprocess.PIPE,
-                                                      stderr=subprocess.PIPE, text=True)))
-            if not running:
-                break
-            cmd, p = running.pop(0)
-            try:
-                _, err = p.communicate(timeout=COMPILE_TIMEOUT_S)
-            except subprocess.TimeoutExpired:
-                p.terminate()
-                _, err = p.communicate()
-                failures.append((cmd, f"timed out after {COMPILE_TIMEOUT_S} s\n" + err))
-                continue
-            if p.returncode != 0:
-                failures.append((cmd, err))
-    except BaseException as exc:
-        for _, p in running:
-            if p.poll() is None:
-                p.terminate()        # the reaper kills the compiler's whole process group
-        for _, p in running:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-        if isinstance(exc, OSError):
-            raise BuildError(f"compiling {what}: {exc}") from None
+        reaper = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                  stderr=subprocess.PIPE, text=True)
+    except OSError as exc:
+        raise BuildError(f"compiling {what}: {exc}") from None
+    try:
+        out, err = reaper.communicate(json.dumps(commands))
+    except BaseException:
+        if reaper.poll() is None:
+            reaper.terminate()          # the reaper kills every compiler's process group
+        try:
+            reaper.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            reaper.kill()
         raise
-    if failures:
-        cmd, err = failures[0]
-        raise BuildError(f"compiling {what} failed ({' '.join(cmd)}):\n{err[-4000:]}")
+    try:
+        results = json.loads(out)
+    except ValueError:
+        raise BuildError(f"compiling {what}: the compiler runner failed (exit "
+                         f"{reaper.returncode}):\n{err[-4000:]}") from None
+    for command, result in zip(commands, results):
+        if result["rc"] != 0 and (result["rc"] is not None or result["err"]):
+            raise BuildError(f"compiling {what} failed ({' '.join(command)}):\n{result['err'][-4000:]}")

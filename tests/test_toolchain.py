@@ -1,0 +1,66 @@
+"""The batch command runner (toolchain.run_all through _reaper.py): order, failures, timeouts."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from generator import toolchain  # noqa: E402
+from generator.errors import BuildError  # noqa: E402
+
+PY = sys.executable
+
+
+def _touch(path: Path, delay: float = 0.0) -> list[str]:
+    return [PY, "-c", f"import time, pathlib; time.sleep({delay}); pathlib.Path({str(path)!r}).write_text('x')"]
+
+
+def test_every_command_runs(tmp_path: Path, monkeypatch):
+    monkeypatch.setenv("ROBOTGEN_JOBS", "2")
+    files = [tmp_path / f"f{i}" for i in range(5)]
+    toolchain.run_all([_touch(f, 0.01 * i) for i, f in enumerate(files)], "test")
+    assert all(f.read_text() == "x" for f in files)
+
+
+def test_the_next_command_starts_when_any_running_one_ends(tmp_path: Path, monkeypatch):
+    """Two slots: the first command waits for a file the last of four later commands writes.
+    They can only all run in the second slot while the first keeps its slot, which a
+    first-in-first-out wait (start the next only when the oldest ends) never allows."""
+    monkeypatch.setenv("ROBOTGEN_JOBS", "2")
+    last = tmp_path / "s3"
+    waiter = [PY, "-c", (f"import pathlib, sys, time; p = pathlib.Path({str(last)!r})\n"
+                         "for _ in range(1500):\n"
+                         "    if p.exists(): sys.exit(0)\n"
+                         "    time.sleep(0.02)\n"
+                         "sys.exit('the later commands never ran beside me')")]
+    shorts = [tmp_path / f"s{i}" for i in range(4)]
+    toolchain.run_all([waiter] + [_touch(s) for s in shorts], "test")
+    assert all(s.exists() for s in shorts)
+
+
+def test_a_failure_names_the_command_and_its_output_and_stops_the_batch(tmp_path: Path, monkeypatch):
+    monkeypatch.setenv("ROBOTGEN_JOBS", "1")
+    after = tmp_path / "after"
+    bad = [PY, "-c", "import sys; sys.stderr.write('error: no such thing\\n'); sys.exit(3)"]
+    with pytest.raises(BuildError, match=r"compiling test failed \(.*no such thing") as info:
+        toolchain.run_all([bad, _touch(after)], "test")
+    assert "sys.exit(3)" in str(info.value)
+    assert not after.exists(), "a command after the failure started (one job at a time)"
+
+
+def test_a_missing_program_is_a_build_error(tmp_path: Path):
+    with pytest.raises(BuildError, match="no-such-compiler"):
+        toolchain.run_all([[str(tmp_path / "no-such-compiler"), "-c", "x.c"]], "test")
+
+
+def test_a_command_past_the_timeout_is_killed(tmp_path: Path, monkeypatch):
+    monkeypatch.setattr(toolchain, "COMPILE_TIMEOUT_S", 0.5)
+    t = time.monotonic()
+    with pytest.raises(BuildError, match="timed out after 0.5 s"):
+        toolchain.run_all([[PY, "-c", "import time; time.sleep(30)"]], "test")
+    assert time.monotonic() - t < 20
