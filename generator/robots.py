@@ -81,20 +81,39 @@ def _info(data: dict[str, Any], path: Path) -> tuple[tuple[str, str], ...]:
     return tuple(out)
 
 
-class _DescriptionLoader(yaml.SafeLoader):
+def _refuse_aliases(root: yaml.Node) -> None:
+    """ComposerError at the first node reached twice: an alias (*name) of an anchored node.
+
+    The walk visits each node once, so an alias bomb (aliases of aliases) costs no more than
+    its text; a self-referencing anchor is reached twice as well.
+    """
+    seen: set[int] = set()
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        if id(node) in seen:
+            raise yaml.composer.ComposerError(None, None, "YAML aliases (*name) are not allowed "
+                                              "in robot descriptions", node.start_mark)
+        seen.add(id(node))
+        if isinstance(node, yaml.MappingNode):
+            for key, value in node.value:
+                stack.extend((key, value))
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend(node.value)
+
+
+class _DescriptionLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]
     """safe_load with three changes for robot descriptions.
 
     Anchors and aliases are refused (an alias bomb cannot expand), duplicate keys are errors
     (the last one would otherwise win silently), and YAML 1.2 floats such as 1e-3 are numbers
-    (YAML 1.1 reads them as strings).
+    (YAML 1.1 reads them as strings). libyaml's parser when PyYAML has it (about 10x faster than
+    the pure-Python one); the checks are on the composed node graph, so both behave alike.
     """
 
-    def compose_node(self, parent, index):  # type: ignore[no-untyped-def]
-        if self.check_event(yaml.AliasEvent):
-            event = self.peek_event()
-            raise yaml.composer.ComposerError(None, None, "YAML aliases (*name) are not allowed "
-                                              "in robot descriptions", event.start_mark)
-        return super().compose_node(parent, index)
+    def construct_document(self, node):  # type: ignore[no-untyped-def]
+        _refuse_aliases(node)
+        return super().construct_document(node)
 
     def construct_mapping(self, node, deep=False):  # type: ignore[no-untyped-def]
         seen: set[Any] = set()
