@@ -92,8 +92,9 @@ def _refuse_aliases(root: yaml.Node) -> None:
     while stack:
         node = stack.pop()
         if id(node) in seen:
-            raise yaml.composer.ComposerError(None, None, "YAML aliases (*name) are not allowed "
-                                              "in robot descriptions", node.start_mark)
+            raise yaml.composer.ComposerError(
+                None, None, "YAML aliases (*name) are not allowed in robot descriptions, and the "
+                "value anchored here is used again by one", node.start_mark)
         seen.add(id(node))
         if isinstance(node, yaml.MappingNode):
             for key, value in node.value:
