@@ -9,6 +9,7 @@ so a copied build fails with a clear message instead of crashing on an illegal i
 from __future__ import annotations
 
 import hashlib
+import os
 import platform
 from functools import lru_cache
 from pathlib import Path
@@ -17,7 +18,8 @@ from pathlib import Path
 @lru_cache(maxsize=1)
 def cpu_fingerprint() -> str:
     """A short hash of the processor's model and instruction-set flags."""
-    text = f"{platform.machine()} {platform.processor()}"
+    # os.uname, not platform.processor(): that runs `uname -p` in a subprocess on Linux
+    text = f"{os.uname().machine} {platform.system()}"
     try:
         info = Path("/proc/cpuinfo").read_text()
     except OSError:

@@ -104,19 +104,30 @@ def python_headers() -> tuple[list[str], str | None]:
     return [include, numpy_include], None
 
 
-@lru_cache(maxsize=16)
-def _version(dist: str) -> str:
-    """The installed version of distribution ``dist``, from its .dist-info folder name (a
-    directory listing: importlib.metadata costs tens of milliseconds to import)."""
-    prefix = dist.lower().replace("-", "_") + "-"
+@lru_cache(maxsize=1)
+def _dist_infos() -> dict[str, str]:
+    """{normalised distribution name: version} of the .dist-info folders on sys.path, the first
+    found winning as for imports (one listing per path entry: importlib.metadata costs tens of
+    milliseconds to import)."""
+    found: dict[str, str] = {}
     for entry in sys.path:
         try:
             names = os.listdir(entry or ".")
         except OSError:
             continue
         for name in names:
-            if name.endswith(".dist-info") and name.lower().startswith(prefix):
-                return name[len(prefix):-len(".dist-info")]
+            if name.endswith(".dist-info") and "-" in name:
+                dist, _, version = name[:-len(".dist-info")].partition("-")
+                found.setdefault(dist.lower().replace("-", "_").replace(".", "_"), version)
+    return found
+
+
+@lru_cache(maxsize=16)
+def _version(dist: str) -> str:
+    """The installed version of distribution ``dist``, from its .dist-info folder name."""
+    version = _dist_infos().get(dist.lower().replace("-", "_").replace(".", "_"))
+    if version is not None:
+        return version
     from importlib import metadata
     try:
         return metadata.version(dist)
