@@ -19,6 +19,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import shutil
 import tempfile
 import time
@@ -47,6 +48,49 @@ def extension_names(robot: str, tag: str) -> tuple[str, str]:
     return module, module + ".so"
 
 
+# CasADi reads every input element as `arg[k]? arg[k][j] : 0` (a null input means zeros). Each
+# such read is a branch, so a function of a few hundred reads becomes hundreds of basic blocks,
+# which gcc schedules poorly (up to a fifth of the forward dynamics' time). _hoist_input_checks
+# reads `arg[k][j]` directly and tests the inputs once at entry: when one is null, the function
+# calls itself once with that input pointing to zeros. CasADi's calling convention is unchanged.
+_FUNCTION_START = re.compile(r"^static int (casadi_f\d+)\(const casadi_real\*\* arg, "
+                             r"casadi_real\*\* res, casadi_int\* iw, casadi_real\* w, int mem\) \{\n",
+                             re.MULTILINE)
+_INPUT_READ = re.compile(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
+
+
+def _null_guard(function: str, reads: list[tuple[int, int]]) -> str:
+    """The entry test of ``function`` for the inputs it reads ((input, element) pairs)."""
+    count = max(k for k, _ in reads) + 1
+    width = max(j for _, j in reads) + 1
+    used = sorted({k for k, _ in reads})
+    return ("  if (" + " || ".join(f"!arg[{k}]" for k in used) + ") {\n"
+            f"    static const casadi_real zeros[{width}] = {{0}};\n"
+            f"    const casadi_real* given[{count}];\n"
+            f"    int k;\n"
+            f"    for (k = 0; k < {count}; ++k) given[k] = arg[k] ? arg[k] : zeros;\n"
+            f"    return {function}(given, res, iw, w, mem);\n"
+            "  }\n")
+
+
+def _hoist_input_checks(source: str) -> str:
+    """``source`` with each function's per-element input null tests replaced by one at entry."""
+    pieces, last = [], 0
+    for start in _FUNCTION_START.finditer(source):
+        end = source.index("\n}\n", start.end())
+        body = source[start.end():end]
+        reads = [(int(m.group(1)), int(m.group(2))) for m in _INPUT_READ.finditer(body)]
+        if not reads:
+            continue
+        body = _INPUT_READ.sub(lambda m: f"arg[{m.group(1)}][{m.group(2)}]", body)
+        lines = body.split("\n")
+        at = next(i for i, line in enumerate(lines) if not line.startswith("  casadi_real "))
+        body = "\n".join(lines[:at] + [_null_guard(start.group(1), reads).rstrip("\n")] + lines[at:])
+        pieces += [source[last:start.end()], body]
+        last = end
+    return "".join(pieces) + source[last:]
+
+
 def write_c(robot: str, specs: dict[str, FunctionSpec], folder: Path, banner: str) -> list[str]:
     """One C file per function (<robot>_<name>.c, CasADi's code generator) and <robot>.h that
     declares them all; returns the C file names. Separate translation units compile in parallel,
@@ -62,7 +106,8 @@ def write_c(robot: str, specs: dict[str, FunctionSpec], folder: Path, banner: st
         cg.generate(str(folder) + os.sep)
         for file in (f"{stem}.c", f"{stem}.h"):
             path = folder / file
-            path.write_text(comment + path.read_text())
+            text = path.read_text()
+            path.write_text(comment + (_hoist_input_checks(text) if file.endswith(".c") else text))
         sources.append(f"{stem}.c")
         headers.append(f"{stem}.h")
     guard = f"{robot.upper()}_CASADI_H"

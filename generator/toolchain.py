@@ -45,11 +45,19 @@ def cflags() -> list[str]:
     (-O3 gains nothing over -O2; bench/run.py --flags measures it). Results differ from -O2 only
     by rounding (fused multiply-add), about 1e-15 relative; no -ffast-math. The build key holds the
     CPU fingerprint, so such a build is never reused on another processor (see machine.py).
+
+    Two flags that change no result: -fno-math-errno (sin, cos and sqrt need not set errno, so
+    they are pure and sin/cos of one angle become one sincos) and -fno-semantic-interposition
+    (CasADi's small global helpers such as casadi_sq are inlined although the code is
+    position-independent; the libraries link with -Bsymbolic, so nothing could interpose them).
     """
     env = os.environ.get("ROBOTGEN_CFLAGS")
     if env is not None:
         return env.split()
-    return ["-O2", *_native_arch(compiler_name())]
+    return ["-O2", *_native_arch(compiler_name()), *SAFE_FLAGS]
+
+
+SAFE_FLAGS = ("-fno-math-errno", "-fno-semantic-interposition")
 
 
 @lru_cache(maxsize=8)

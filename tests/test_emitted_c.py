@@ -1,0 +1,80 @@
+"""The emitted C keeps CasADi's calling convention after emit's rewriting of input reads.
+
+emit._hoist_input_checks replaces CasADi's per-element `arg[k]? arg[k][j] : 0` by direct reads
+and one null test per function. A null input must still read as zeros, and the rewriting must
+still find CasADi's pattern (a newer CasADi that spells it differently would silently lose it).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from generator import emit  # noqa: E402
+
+PER_ELEMENT_READ = re.compile(r"arg\[\d+\]\? arg\[\d+\]\[\d+\] : 0")
+
+
+def _entry(lib: ctypes.CDLL, symbol: str):
+    f = getattr(lib, symbol)
+    f.restype = ctypes.c_int
+    work = getattr(lib, f"{symbol}_work")
+    sizes = [ctypes.c_longlong() for _ in range(4)]
+    assert work(*[ctypes.byref(s) for s in sizes]) == 0
+    return f, [s.value for s in sizes]
+
+
+def _call(lib: ctypes.CDLL, symbol: str, inputs: list[np.ndarray | None], out_sizes: list[int]):
+    f, (n_arg, n_res, n_iw, n_w) = _entry(lib, symbol)
+    arg = (ctypes.c_void_p * max(n_arg, 1))()
+    for k, x in enumerate(inputs):
+        arg[k] = None if x is None else x.ctypes.data
+    outs = [np.full(size, np.nan) for size in out_sizes]
+    res = (ctypes.c_void_p * max(n_res, 1))()
+    for k, y in enumerate(outs):
+        res[k] = y.ctypes.data
+    iw = (ctypes.c_longlong * max(n_iw, 1))()
+    w = (ctypes.c_double * max(n_w, 1))()
+    assert f(arg, res, iw, w, 0) == 0
+    return outs
+
+
+@pytest.mark.parametrize("name, sizes", [("G", ["n"]), ("C", ["nn"]), ("inverse_dynamics", ["n"]),
+                                         ("all", ["nn", "nn", "n", "6n", "6n", "16"])])
+def test_a_null_input_reads_as_zeros(models, name: str, sizes: list[str]):
+    robot = models("panda")
+    n = robot.n
+    out_sizes = [{"n": n, "nn": n * n, "6n": 6 * n, "16": 16}[s] for s in sizes]
+    lib = ctypes.CDLL(str(robot.folder / f"lib{robot.name}.so"))
+    rng = np.random.default_rng(3)
+    arity = len(robot.manifest.functions[name].inputs)
+    given = [rng.uniform(-1, 1, n) for _ in range(arity)]
+    for k in range(arity):
+        with_null = [None if i == k else x for i, x in enumerate(given)]
+        with_zeros = [np.zeros(n) if i == k else x for i, x in enumerate(given)]
+        for a, b in zip(_call(lib, f"{robot.name}_{name}", with_null, out_sizes),
+                        _call(lib, f"{robot.name}_{name}", with_zeros, out_sizes)):
+            np.testing.assert_array_equal(a, b)
+
+
+def test_the_rewriting_finds_casadis_input_reads(models):
+    robot = models("panda")
+    for name in robot.manifest.functions:
+        text = (robot.folder / f"{robot.name}_{name}.c").read_text()
+        assert not PER_ELEMENT_READ.search(text), f"{name}: a per-element input test survived"
+        assert re.search(r"arg\[0\]\[\d+\]", text), f"{name}: no direct input read"
+        assert "if (!arg[0]" in text, f"{name}: no entry test of the inputs"
+
+
+def test_rewriting_a_function_without_inputs_changes_nothing():
+    source = ("static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, "
+              "casadi_real* w, int mem) {\n  casadi_real a0;\n  a0=1.;\n  if (res[0]!=0) res[0][0]=a0;\n"
+              "  return 0;\n}\n")
+    assert emit._hoist_input_checks(source) == source
