@@ -1,13 +1,18 @@
 /* Native timing of generated functions: no Python, no conversions.
  *
- *   harness LIB ROBOT REPEATS FUNCTION...
+ *   harness [--fixed NAME FILE]... LIB PREFIX REPEATS FUNCTION...
  *
- * Loads LIB (a build's lib<robot>.so) with dlopen, and for each FUNCTION (e.g. M) finds the
- * CasADi entry point <robot>_<FUNCTION> and its sparsity/work queries. Inputs are 64 random
- * states in [-1, 1]; each sample times PASSES passes over them by the thread's CPU time
+ * Loads LIB (a build's lib<robot>.so, or a group's lib<robot>_<group>.so) with dlopen, and for
+ * each FUNCTION (e.g. M) finds the CasADi entry point <PREFIX>_<FUNCTION> and its sparsity/work
+ * queries (PREFIX: <robot> for the core library, <robot>_<group> for a group's). Inputs are 64
+ * random states in [-1, 1], except an input named NAME (CasADi's <PREFIX>_<FUNCTION>_name_in)
+ * of a --fixed option: it holds the whitespace-separated numbers of FILE in every state (e.g. the
+ * robot's parameters pi, so that forward dynamics factors a positive definite mass matrix).
+ * Each sample times PASSES passes over the states by the thread's CPU time
  * (clock_gettime(CLOCK_THREAD_CPUTIME_ID): other load on the machine does not inflate it), less
  * the cost of reading the clock, and divides by the number of calls. Prints one line per
- * function: "name median_ns min_ns" over REPEATS samples. Compiled and run by bench/run.py.
+ * function: "name median_ns min_ns" over REPEATS samples. Compiled and run by bench/run.py and
+ * bench/groups.py.
  */
 #define _POSIX_C_SOURCE 199309L
 #include <dlfcn.h>
@@ -21,9 +26,41 @@ typedef int (*eval_fn)(const double**, double**, casadi_int*, double*, int);
 typedef casadi_int (*count_fn)(void);
 typedef const casadi_int* (*sparsity_fn)(casadi_int);
 typedef int (*work_fn)(casadi_int*, casadi_int*, casadi_int*, casadi_int*);
+typedef const char* (*name_fn)(casadi_int);
 
 #define STATES 64
 #define PASSES 4
+#define MAX_FIXED 8
+
+/* An input held at given values: its name and the numbers read from its file. */
+typedef struct {
+    const char* name;
+    double* values;
+    casadi_int count;
+} fixed_input;
+
+/* The numbers of PATH (whitespace separated); exits with a message when it cannot be read. */
+static fixed_input read_fixed(const char* name, const char* path) {
+    fixed_input f = {name, NULL, 0};
+    size_t capacity = 64;
+    double x;
+    FILE* in = fopen(path, "r");
+    if (in == NULL) {
+        fprintf(stderr, "harness: cannot open %s (values of input %s)\n", path, name);
+        exit(2);
+    }
+    f.values = malloc(sizeof(double) * capacity);
+    while (fscanf(in, "%lf", &x) == 1) {
+        if ((size_t)f.count == capacity) f.values = realloc(f.values, sizeof(double) * (capacity *= 2));
+        f.values[f.count++] = x;
+    }
+    if (!feof(in)) {
+        fprintf(stderr, "harness: %s: not a number after %lld values\n", path, f.count);
+        exit(2);
+    }
+    fclose(in);
+    return f;
+}
 
 static double now_ns(void) {
     struct timespec ts;
@@ -48,10 +85,10 @@ static double clock_overhead(void) {
     return samples[50];
 }
 
-static void* symbol(void* lib, const char* robot, const char* name, const char* suffix) {
+static void* symbol(void* lib, const char* prefix, const char* name, const char* suffix) {
     char buf[256];
     void* p;
-    snprintf(buf, sizeof(buf), "%s_%s%s", robot, name, suffix);
+    snprintf(buf, sizeof(buf), "%s_%s%s", prefix, name, suffix);
     p = dlsym(lib, buf);
     if (p == NULL) {
         fprintf(stderr, "harness: symbol %s not found in the library\n", buf);
@@ -66,11 +103,19 @@ static casadi_int nnz(const casadi_int* sp) { return sp[2] == 1 ? sp[0] * sp[1] 
 
 int main(int argc, char** argv) {
     void* lib;
-    int repeats, a, p;
+    int repeats, a, p, first = 1, n_fixed = 0;
     double overhead;
     volatile double sink = 0.0;
-    if (argc < 5) {
-        fprintf(stderr, "usage: %s LIB ROBOT REPEATS FUNCTION...\n", argv[0]);
+    fixed_input fixed[MAX_FIXED];
+    while (first + 2 < argc && strcmp(argv[first], "--fixed") == 0 && n_fixed < MAX_FIXED) {
+        fixed[n_fixed++] = read_fixed(argv[first + 1], argv[first + 2]);
+        first += 3;
+    }
+    argc -= first - 1;
+    argv += first - 1;
+    if (argc < 5 || strcmp(argv[1], "--fixed") == 0) {
+        fprintf(stderr, "usage: harness [--fixed NAME FILE]... LIB PREFIX REPEATS FUNCTION... "
+                        "(at most %d --fixed)\n", MAX_FIXED);
         return 2;
     }
     lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
@@ -79,6 +124,10 @@ int main(int argc, char** argv) {
         return 2;
     }
     repeats = atoi(argv[3]);
+    if (repeats < 1) {
+        fprintf(stderr, "harness: REPEATS must be a positive integer, got %s\n", argv[3]);
+        return 2;
+    }
     srand(12345);
     overhead = clock_overhead();
     for (a = 4; a < argc; ++a) {
@@ -108,8 +157,21 @@ int main(int argc, char** argv) {
         }
         for (i = 0; i < n_in; ++i) {
             casadi_int m = in_nnz[i] = nnz(sp_in(i));
+            const fixed_input* held = NULL;
+            int j;
+            if (n_fixed > 0) {
+                const char* in_name = ((name_fn)symbol(lib, argv[2], name, "_name_in"))(i);
+                for (j = 0; j < n_fixed; ++j)
+                    if (strcmp(in_name, fixed[j].name) == 0) held = &fixed[j];
+            }
+            if (held != NULL && held->count != m) {
+                fprintf(stderr, "harness: input %s of %s has %lld values, its file %lld\n",
+                        held->name, name, m, held->count);
+                return 2;
+            }
             inputs[i] = malloc(sizeof(double) * (size_t)(m * STATES));
-            for (k = 0; k < m * STATES; ++k) inputs[i][k] = 2.0 * rand() / RAND_MAX - 1.0;
+            for (k = 0; k < m * STATES; ++k)
+                inputs[i][k] = held != NULL ? held->values[k % m] : 2.0 * rand() / RAND_MAX - 1.0;
         }
         for (i = 0; i < n_out; ++i) res[i] = calloc((size_t)nnz(sp_out(i)), sizeof(double));
         for (s = -repeats / 10 - 1; s < repeats; ++s) { /* the first passes warm up */

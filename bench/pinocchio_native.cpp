@@ -25,6 +25,7 @@
 #include "pinocchio/algorithm/frames.hpp"
 #include "pinocchio/algorithm/jacobian.hpp"
 #include "pinocchio/algorithm/kinematics.hpp"
+#include "pinocchio/algorithm/regressor.hpp"
 #include "pinocchio/algorithm/rnea.hpp"
 
 using namespace pinocchio;
@@ -175,6 +176,9 @@ int main(int argc, char ** argv) {
       {"rnea", [&](int s) { rnea(model, data, qs[s], vs[s], as[s]); }},
       {"nonLinearEffects", [&](int s) { nonLinearEffects(model, data, qs[s], vs[s]); }},
       {"aba", [&](int s) { aba(model, data, qs[s], vs[s], as[s]); }},
+      {"computeJointTorqueRegressor", [&](int s) {
+         computeJointTorqueRegressor(model, data, qs[s], vs[s], as[s]);
+       }},
     };
 
     // Results at the first state, for run.py to compare with Python's Pinocchio.
@@ -190,6 +194,8 @@ int main(int argc, char ** argv) {
     getFrameJacobianTimeVariation(model, data, fid, LOCAL_WORLD_ALIGNED, dJ);
     print_check("getFrameJacobianTimeVariation", dJ);
     print_check("rnea", rnea(model, data, qs[0], vs[0], as[0]));
+    print_check("computeJointTorqueRegressor",
+                computeJointTorqueRegressor(model, data, qs[0], vs[0], as[0]));
 
     std::vector<double> samples(static_cast<size_t>(repeats));
     const double overhead = clock_overhead();

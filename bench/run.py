@@ -128,8 +128,21 @@ def our_harness() -> Path:
 
 def native_ours(model: Any, names: list[str], repeats: int) -> dict[str, float]:
     """Median seconds per call of each generated C function, timed in C."""
-    lib = model.folder / f"lib{model.name}.so"
-    out = run([str(our_harness()), str(lib), model.name, str(repeats), *names])
+    return native_library(model.folder / f"lib{model.name}.so", model.name, names, repeats)
+
+
+def native_library(lib: Path, prefix: str, names: list[str], repeats: int,
+                   fixed: dict[str, np.ndarray] | None = None) -> dict[str, float]:
+    """Median seconds per call of the functions <prefix>_<name> of the CasADi library ``lib``,
+    timed in C (bench/harness.c); each input named in ``fixed`` holds those values, the other
+    inputs random states."""
+    with tempfile.TemporaryDirectory() as tmp:
+        options = []
+        for name, values in (fixed or {}).items():
+            path = Path(tmp) / f"{name}.txt"
+            path.write_text(" ".join(f"{x:.17g}" for x in np.ravel(values)) + "\n")
+            options += ["--fixed", name, str(path)]
+        out = run([str(our_harness()), *options, str(Path(lib).resolve()), prefix, str(repeats), *names])
     return {line.split()[0]: float(line.split()[1]) * 1e-9 for line in out.splitlines()}
 
 
@@ -237,7 +250,8 @@ def native_pinocchio(exe: Path, oracle: Any, states: list, repeats: int) -> tupl
     ref = {"crba": np.triu(pin.crba(m, d, qp)), "computeCoriolisMatrix": pin.computeCoriolisMatrix(m, d, qp, v),
            "computeGeneralizedGravity": pin.computeGeneralizedGravity(m, d, qp),
            "computeFrameJacobian": pin.computeFrameJacobian(m, d, qp, fid, lwa),
-           "rnea": pin.rnea(m, d, qp, v, a)}
+           "rnea": pin.rnea(m, d, qp, v, a),
+           "computeJointTorqueRegressor": np.array(pin.computeJointTorqueRegressor(m, d, qp, v, a))}
     pin.computeJointJacobiansTimeVariation(m, d, qp, v)
     ref["getFrameJacobianTimeVariation"] = pin.getFrameJacobianTimeVariation(m, d, fid, lwa)
     deviation = 0.0

@@ -1,0 +1,71 @@
+"""bench/harness.c, the native timing harness: it runs the core and a group's library by their
+symbol prefix, and --fixed holds a named input (checked by its size). No timing is asserted
+(speed lives in bench/)."""
+
+from __future__ import annotations
+
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from generator.toolchain import compiler
+
+HARNESS = Path(__file__).resolve().parent.parent / "bench" / "harness.c"
+
+
+@pytest.fixture(scope="module")
+def harness(tmp_path_factory) -> Path:
+    exe = tmp_path_factory.mktemp("harness") / "harness"
+    subprocess.run([compiler(), "-O2", str(HARNESS), "-o", str(exe), "-ldl"], check=True)
+    return exe
+
+
+def _run(exe: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([str(exe), *map(str, args)], capture_output=True, text=True, timeout=60)
+
+
+def _times(out: str) -> dict[str, tuple[float, float]]:
+    return {w[0]: (float(w[1]), float(w[2])) for w in (line.split() for line in out.splitlines())}
+
+
+def test_core_library(harness, planar2):
+    got = _run(harness, planar2.folder / "libplanar2.so", "planar2", 5, "M", "forward_dynamics")
+    assert got.returncode == 0, got.stderr
+    times = _times(got.stdout)
+    assert list(times) == ["M", "forward_dynamics"]
+    assert all(0 < low <= med for med, low in times.values())
+
+
+def test_group_library_with_fixed_parameters(harness, planar2, tmp_path):
+    group = planar2.group("parameters")
+    lib, prefix = group.folder / f"lib{group.manifest.robot}.so", group.manifest.robot
+    pi = np.concatenate([planar2.parameters, planar2.joint_parameters])
+    good, short = tmp_path / "pi.txt", tmp_path / "short.txt"
+    good.write_text(" ".join(f"{x:.17g}" for x in pi))
+    short.write_text(" ".join(f"{x:.17g}" for x in pi[:-1]))
+    got = _run(harness, "--fixed", "pi", good, lib, prefix, 5, "regressor", "forward_dynamics_pi")
+    assert got.returncode == 0, got.stderr
+    assert list(_times(got.stdout)) == ["regressor", "forward_dynamics_pi"]
+    # the input is found by its name: a file of the wrong size is refused, naming it
+    got = _run(harness, "--fixed", "pi", short, lib, prefix, 5, "forward_dynamics_pi")
+    assert got.returncode == 2
+    assert f"input pi of forward_dynamics_pi has {pi.size} values, its file {pi.size - 1}" in got.stderr
+    # a function without that input ignores it
+    got = _run(harness, "--fixed", "pi", short, lib, prefix, 5, "regressor")
+    assert got.returncode == 0, got.stderr
+
+
+def test_bad_arguments(harness, planar2, tmp_path):
+    lib = planar2.folder / "libplanar2.so"
+    got = _run(harness, "--fixed", "pi", tmp_path / "missing.txt", lib, "planar2", 5, "M")
+    assert got.returncode == 2 and "cannot open" in got.stderr and "input pi" in got.stderr
+    bad = tmp_path / "bad.txt"
+    bad.write_text("1.0 2.0 x")
+    got = _run(harness, "--fixed", "pi", bad, lib, "planar2", 5, "M")
+    assert got.returncode == 2 and "not a number after 2 values" in got.stderr
+    got = _run(harness, lib, "planar2", 0, "M")
+    assert got.returncode == 2 and "REPEATS" in got.stderr
+    got = _run(harness, lib, "planar2", 5, "nonexistent")
+    assert got.returncode == 2 and "planar2_nonexistent not found" in got.stderr
