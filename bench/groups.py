@@ -7,7 +7,8 @@ For each robot: the regressor against pin.computeJointTorqueRegressor; the param
 calls (robot.with_parameters(pi).M, ...) against the fixed-parameter calls; the analytic
 derivatives against pin.computeRNEADerivatives / computeABADerivatives; and the time to
 generate each group (a fresh build in a temporary folder). URDF robots only (Pinocchio reads the
-same file). Prints a Markdown table; timings are medians of 7 rounds of --repeat calls each.
+same file). Prints a Markdown table; timings are medians of 7 rounds of --repeat calls each
+(the thread's CPU time; generation: wall clock).
 
 Natively (skipped with --no-native): the parameters group's compiled library (regressor,
 base_regressor, M_pi, inverse_dynamics_pi, forward_dynamics_pi with pi the robot's own
@@ -59,13 +60,14 @@ NATIVE_ROWS = [
 
 
 def per_call(f: Callable[[], Any], repeat: int) -> float:
-    """Median over 7 rounds of the time of one call [us]."""
+    """Median over 7 rounds of the time of one call [us], by the thread's CPU time (other load
+    on the machine does not inflate it)."""
     rounds = []
     for _ in range(7):
-        t = time.perf_counter()
+        t = time.thread_time()
         for _ in range(repeat):
             f()
-        rounds.append((time.perf_counter() - t) / repeat * 1e6)
+        rounds.append((time.thread_time() - t) / repeat * 1e6)
     return median(rounds)
 
 
@@ -132,7 +134,7 @@ def bench_native(robot: Model, oracle: Any, args: argparse.Namespace,
     pi = np.concatenate([robot.parameters, robot.joint_parameters])
     libraries = {"parameters": (group.folder / f"lib{group.manifest.robot}.so", group.manifest.robot),
                  "core": (robot.folder / f"lib{robot.name}.so", robot.name)}
-    names = {lib: [fn for _, l, fn, _, _ in NATIVE_ROWS if l == lib] for lib in libraries}
+    names = {lib: [fn for _, where, fn, _, _ in NATIVE_ROWS if where == lib] for lib in libraries}
     rng = np.random.default_rng(5)
     states = [tuple(rng.uniform(-1, 1, robot.n) for _ in range(3)) for _ in range(64)]
     ours_rounds: list[dict[str, float]] = []
@@ -196,6 +198,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--native-rounds", type=int, default=3,
                    help="alternating rounds of the two native harnesses (median)")
     args = p.parse_args(argv)
+    if args.native_repeats < 1 or args.native_rounds < 1:
+        p.error("--native-repeats and --native-rounds must be at least 1")
     native = None if args.no_native else args
     pin_exe, pin_note = (None, "") if args.no_native else bench_run.pin_native_harness()
     load_start = os.getloadavg()
