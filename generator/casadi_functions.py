@@ -65,26 +65,44 @@ def _translate(expr: sp.Basic, env: dict[sp.Symbol, ca.SX]) -> ca.SX:
         raise BuildError(str(exc)) from None
 
 
-def cholesky_factor(A: ca.SX) -> list[list[ca.SX]]:
-    """The lower factor L (A = L L^T) of a symmetric positive definite A, unrolled."""
+@dataclass(frozen=True)
+class Factor:
+    """A = L diag(d) L^T with L unit lower triangular (L[i][j] for j < i) and inv_d = 1/d."""
+
+    L: list[list[ca.SX]]
+    inv_d: list[ca.SX]
+
+
+def cholesky_factor(A: ca.SX) -> Factor:
+    """The square-root-free Cholesky factorization (L D L^T) of a symmetric positive definite A,
+    unrolled.
+
+    No square roots and one division per row (the reciprocals of D): the plain L L^T form takes
+    n square roots and divides by them again in every solve, and those are the slowest
+    operations on the factorization's critical path.
+    """
     n = A.shape[0]
     L: list[list[ca.SX]] = [[None] * n for _ in range(n)]  # type: ignore[list-item]
+    d: list[ca.SX] = [None] * n  # type: ignore[list-item]
+    inv: list[ca.SX] = [None] * n  # type: ignore[list-item]
     for j in range(n):
+        u = [L[j][k] * d[k] for k in range(j)]        # L_jk d_k, shared by the whole column
         s = A[j, j]
         for k in range(j):
-            s = s - L[j][k] * L[j][k]
-        L[j][j] = ca.sqrt(s)
-        inv = 1 / L[j][j]
+            s = s - L[j][k] * u[k]
+        d[j] = s
+        inv[j] = 1 / s
         for i in range(j + 1, n):
             s = A[i, j]
             for k in range(j):
-                s = s - L[i][k] * L[j][k]
-            L[i][j] = s * inv
-    return L
+                s = s - L[i][k] * u[k]
+            L[i][j] = s * inv[j]
+    return Factor(L, inv)
 
 
-def cholesky_apply(L: list[list[ca.SX]], b: ca.SX) -> ca.SX:
-    """x with L L^T x = b, for each column of b."""
+def cholesky_apply(F: Factor, b: ca.SX) -> ca.SX:
+    """x with L D L^T x = b, for each column of b."""
+    L, inv = F.L, F.inv_d
     n = len(L)
     columns = []
     for c in range(b.shape[1]):
@@ -93,13 +111,13 @@ def cholesky_apply(L: list[list[ca.SX]], b: ca.SX) -> ca.SX:
             s = b[i, c]
             for k in range(i):
                 s = s - L[i][k] * y[k]
-            y[i] = s / L[i][i]
+            y[i] = s
         x: list[ca.SX] = [None] * n  # type: ignore[list-item]
         for i in reversed(range(n)):
-            s = y[i]
+            s = y[i] * inv[i]
             for k in range(i + 1, n):
                 s = s - L[k][i] * x[k]
-            x[i] = s / L[i][i]
+            x[i] = s
         columns.append(ca.vertcat(*x))
     return ca.horzcat(*columns)
 
