@@ -163,7 +163,7 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
     outputs: dict[str, tuple[ca.SX, ...]] = {
         "fk": (fk,), "J": (J,), "Jdot": (Jdot,), "M": (M,), "C": (C,), "G": (G,),
         "bias": (bias,), "inverse_dynamics": (tau_id,), "forward_dynamics": (qdd_fd,),
-        "all": (mat(dyn.M_shared), C, G, J, Jdot, fk),   # M from C's own quantities
+        "all": (mat(dyn.M_shared), C, mat(dyn.G_shared), J, Jdot, fk),  # M, G from C's quantities
     }
     return CoreExpressions({"q": q, "qd": qd, "qdd": qdd, "tau": tau}, outputs, armature)
 

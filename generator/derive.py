@@ -47,7 +47,7 @@ from .parameters import LINK_PARAMETERS, link_parameters
 from .program import Program, ProgramBuilder
 from .recursions import Inertia, JointStep, Transform, cross, dot, force_cross, motion_cross
 from .recursions import bind_symmetric as _sym
-from .recursions import mass_matrix, mm, newton_euler
+from .recursions import gravity_torques, mass_matrix, mm, newton_euler
 from .transforms import Step, quarter_turns, steps_matrix
 
 Mat = sp.ImmutableMatrix
@@ -257,6 +257,7 @@ class Dynamics:
     rigid_bias: Mat               # rigid-body C qd + G (n x 1), rigid_tau at qdd = 0
     M_shared: Mat                 # M again, as S_i . Ic_j S_j over the base-frame composite
                                   # bodies of C: cheaper where C is computed anyway (all)
+    G_shared: Mat                 # G again, as -S_i . [hc_i x g; mc_i g] over those bodies (all)
 
 
 @dataclass(frozen=True)
@@ -465,19 +466,21 @@ def dynamics(kin: Kinematics, standard_parameters: bool = False) -> Dynamics:
 
     world = [_world_body(kin, k, pf, standard_parameters, g, b) for k in range(n)]
     comp, dcomp, hcomp = _world_composites(world, b)
-    G = _gravity_torques(kin, comp, g, b)
+    G_shared = _gravity_torques(kin, comp, g, b)
     C, M_shared = _christoffel(kin, comp, dcomp, hcomp, b)
 
     steps = joint_steps(kin, pf, b)
     bodies = joint_frame_bodies(kin, pf, standard_parameters, b)
     M = mass_matrix(steps, bodies, b)
+    G = gravity_torques(steps, bodies, g, b)
     qdd = tuple(sp.Symbol(f"qdd{i + 1}", real=True) for i in range(n))
     tau = newton_euler(steps, bodies, kin.qd, qdd, g, b)
     bias = newton_euler(steps, bodies, kin.qd, (sp.Integer(0),) * n, g, b)
     params = Parameters(kin.parameters.symbolic or standard_parameters, tuple(pf.values.items()))
     return Dynamics(kin, params, b.freeze(), Mat(M), Mat(C), Mat(G),
                     tuple(w.com for w in world), tuple(w.kinetic for w in world),
-                    tuple(w.potential for w in world), Mat(g), qdd, Mat(tau), Mat(bias), Mat(M_shared))
+                    tuple(w.potential for w in world), Mat(g), qdd, Mat(tau), Mat(bias), Mat(M_shared),
+                    Mat(G_shared))
 
 
 def _gravity(chain: Chain, pf: _ParamFactory) -> sp.Matrix:

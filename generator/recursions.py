@@ -272,3 +272,48 @@ def newton_euler(steps: list[JointStep], bodies: list[Inertia], qd: tuple[sp.Exp
             total = b.let_matrix(forces[k] + steps[k + 1].force_to_parent(total, b))
         tau[k] = b.let(dot(steps[k].s, total))
     return sp.Matrix(tau)
+
+
+def gravity_torques(steps: list[JointStep], bodies: list[Inertia], g: sp.Matrix,
+                    b: ProgramBuilder) -> sp.Matrix:
+    """G (n x 1) [N m or N] from composite first moments in joint frames.
+
+    At rest Newton-Euler reduces to the base accelerated by -g: frame k sees a_k = -g in its
+    axes, the bodies beyond joint k weigh mc_k a_k with moment hc_k x a_k (mc_k, hc_k their
+    composite mass and first moment about frame k's origin), and G_k = s_k . [hc_k x a_k;
+    mc_k a_k]. A joint's own motion leaves s_k unchanged, so G_k is evaluated either after the
+    motion (a_k, hc_k) or before it (the parent's a rotated by the fixed part only, and hc_k
+    moved through the motion, which the parent needs anyway): the first joint needs no moved
+    hc, the last no rotated a.
+    """
+    n = len(bodies)
+    pre, post = [], []                     # a_k before and after joint k's motion
+    a = -g
+    for k in range(n):
+        if not _is_identity(steps[k].fixed.R):
+            a = b.let_matrix(mm(steps[k].fixed.R.T, a))
+        pre.append(a)
+        if (k < n - 1 or k == 0) and not _is_identity(steps[k].motion.R):
+            a = b.let_matrix(mm(steps[k].motion.R.T, a))
+        post.append(a)
+    G = [sp.Integer(0)] * n
+    m, h = bodies[n - 1].m, bodies[n - 1].h
+    for k in reversed(range(n)):
+        # (m, h): composite mass and first moment of bodies k..n about frame k's origin.
+        if k == 0:
+            G[k] = _gravity_torque(steps[k].s, m, h, post[k], b)
+            break
+        moved = steps[k].motion
+        hm = h if _is_identity(moved.R) else b.let_matrix(mm(moved.R, h).applyfunc(sp.expand))
+        hm = b.let_matrix(hm + m * moved.r) if not _is_zero(moved.r) else hm
+        G[k] = _gravity_torque(steps[k].s, m, hm, pre[k], b)
+        fixed, parent = steps[k].fixed, bodies[k - 1]
+        hf = hm if _is_identity(fixed.R) else mm(fixed.R, hm)
+        h = b.let_matrix(hf + m * fixed.r + parent.h)
+        m = b.let(m + parent.m)
+    return sp.Matrix(G)
+
+
+def _gravity_torque(s: sp.Matrix, m: sp.Expr, h: sp.Matrix, a: sp.Matrix, b: ProgramBuilder) -> sp.Expr:
+    """s . [h x a; m a]: the torque that holds first moment h and mass m against acceleration a."""
+    return b.let(sp.expand(dot(s[:3, 0], cross(h, a)) + m * dot(s[3:, 0], a)))
