@@ -134,6 +134,14 @@ def translate_program(dyn: Dynamics, env: dict[sp.Symbol, ca.SX]) -> Callable[[s
     return mat
 
 
+def _fewest_operations(inputs: list[ca.SX], candidates: list[ca.SX]) -> ca.SX:
+    """Of equal expressions built along different derivations, the one with the fewest
+    operations after common subexpression elimination (the first on a tie)."""
+    def ops(y: ca.SX) -> int:
+        return count_operations(ca.Function("candidate", inputs, [ca.densify(y)], {"cse": True}))
+    return min(candidates, key=ops)
+
+
 def core_expressions(dyn: Dynamics) -> CoreExpressions:
     """Translate the numeric derivation and apply the joint law (joint_law.py)."""
     kin = dyn.kinematics
@@ -151,6 +159,7 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
     mat = translate_program(dyn, env)
     M, C, G = mat(dyn.M), mat(dyn.C), mat(dyn.G)
     J, Jdot, fk = mat(kin.J), mat(kin.Jdot), mat(kin.fk)
+    J_fewest = _fewest_operations([q], [J, mat(kin.J_local)])
     armature = ca.DM([j.armature for j in chain.joints])
     viscous = ca.DM([j.viscous for j in chain.joints])
     coulomb = ca.DM([j.coulomb for j in chain.joints])
@@ -161,7 +170,7 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
     qdd_fd = _cholesky_solve(M + ca.diag(armature),
                              joint_law.forward_dynamics_rhs(tau, bias, qd, viscous, coulomb, ca.sign))
     outputs: dict[str, tuple[ca.SX, ...]] = {
-        "fk": (fk,), "J": (J,), "Jdot": (Jdot,), "M": (M,), "C": (C,), "G": (G,),
+        "fk": (fk,), "J": (J_fewest,), "Jdot": (Jdot,), "M": (M,), "C": (C,), "G": (G,),
         "bias": (bias,), "inverse_dynamics": (tau_id,), "forward_dynamics": (qdd_fd,),
         "all": (mat(dyn.M_shared), C, mat(dyn.G_shared), J, Jdot, fk),  # M, G from C's quantities
     }

@@ -159,10 +159,114 @@ class Kinematics:
     J: Mat                    # 6 x n geometric Jacobian, rows [v_tip; w]
     Jdot: Mat                 # dJ/dt along qd
     trig: tuple[tuple[sp.Expr, sp.Expr], ...] = ()  # (cos q_i, sin q_i); (1, 0) if prismatic
+    local: "Coordinates | None" = None  # the same in link frame 1's axes (for the dynamics)
+    J_local: Mat | None = None  # J again, formed in link frame 1's axes and rotated to the base
 
     @property
     def n(self) -> int:
         return self.chain.n
+
+
+def _link_frames(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp.Symbol, ...],
+                 trig: list[tuple[sp.Expr, sp.Expr]], first: int, R_prev: sp.Matrix,
+                 p_prev: sp.Matrix) -> tuple[list[Mat], list[Mat], list[Mat], list[Mat], list[Mat]]:
+    """Rotations R_k, origins p_k, axes z_i, points o_i and motion vectors S_i of joints
+    ``first``..n, from the pose (R_prev, p_prev) of link frame ``first - 1``; appends to
+    ``trig`` the (cos q_i, sin q_i) it binds (when trig does not hold them yet)."""
+    Rs, ps, axes, points, S = [], [], [], [], []
+    for i in range(first, chain.n):
+        joint = chain.joints[i]
+        Rf, pfix = fixed_transform(joint.origin, pf)
+        R_j = b.let_matrix(mm(R_prev, Rf))
+        o = b.let_matrix(p_prev + mm(R_prev, pfix))
+        Rpost, ppost = fixed_transform(joint.post, pf)
+        if joint.kind == "revolute":
+            if i >= len(trig):
+                trig.append((b.let(sp.cos(q[i]), f"c{i + 1}"), b.let(sp.sin(q[i]), f"s{i + 1}")))
+            Rq = rodrigues(joint.axis, *trig[i])
+            local_R = mm(Rq, Rpost).applyfunc(sp.expand)
+            local_p = mm(Rq, ppost).applyfunc(sp.expand)
+        else:
+            if i >= len(trig):
+                trig.append((sp.Integer(1), sp.Integer(0)))
+            local_R = Rpost
+            local_p = sp.Matrix([exact(a) for a in joint.axis]) * q[i] + ppost
+        R_k = b.let_matrix(mm(R_j, local_R).applyfunc(sp.expand))
+        p_k = b.let_matrix(o + mm(R_j, local_p).applyfunc(sp.expand))
+        z = b.let_matrix(mm(R_j, sp.Matrix([exact(a) for a in joint.axis])))
+        Rs.append(Mat(R_k)); ps.append(Mat(p_k)); axes.append(Mat(z)); points.append(Mat(o))
+        S.append(Mat(_motion_vector(joint.kind, z, o, b)))
+        R_prev, p_prev = R_k, p_k
+    return Rs, ps, axes, points, S
+
+
+def _motion_vector(kind: str, z: sp.Matrix, o: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
+    """[z; o x z] of a revolute joint, [0; z] of a prismatic one."""
+    if kind == "revolute":
+        return sp.Matrix.vstack(z, b.let_matrix(cross(o, z)))
+    return sp.Matrix.vstack(sp.zeros(3, 1), z)
+
+
+def _velocities(S: list[Mat], qd: tuple[sp.Symbol, ...], b: ProgramBuilder
+                ) -> tuple[list[Mat], list[Mat]]:
+    """Spatial velocities V_k = sum_{i<=k} S_i qd_i and dS_i/dt = V_i x S_i."""
+    V, Sdot = [], []
+    v = sp.zeros(6, 1)
+    for Si, qdi in zip(S, qd):
+        v = b.let_matrix(v + sp.Matrix(Si) * qdi)
+        V.append(Mat(v))
+        Sdot.append(Mat(b.let_matrix(motion_cross(v, sp.Matrix(Si)))))
+    return V, Sdot
+
+
+def _link1_coordinates(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp.Symbol, ...],
+                       qd: tuple[sp.Symbol, ...], trig: list[tuple[sp.Expr, sp.Expr]],
+                       R1: Mat, p1: Mat) -> "Coordinates":
+    """The base-frame quantities of the dynamics in the axes of link frame 1 (pose R1, p1).
+
+    Joint 1's motion vector is a constant there and q_1 drops out of every link pose, so the
+    composite bodies of C take far fewer operations; C and M are scalars built from covariant
+    products (cross products, inertias applied, dot products), the same in any axes.
+    """
+    joint = chain.joints[0]
+    Rpost, ppost = fixed_transform(joint.post, pf)
+    z = mm(Rpost.T, sp.Matrix([exact(a) for a in joint.axis]))
+    o = -mm(Rpost.T, ppost)
+    Rs, ps, _, points, S = _link_frames(chain, pf, b, q, trig, 1, sp.eye(3), sp.zeros(3, 1))
+    S = [Mat(_motion_vector(joint.kind, z, o, b))] + S
+    V, Sdot = _velocities(S, qd, b)
+    return Coordinates(R1, p1, tuple([Mat(sp.eye(3))] + Rs), tuple([Mat(sp.zeros(3, 1))] + ps),
+                       tuple([Mat(o)] + points), tuple(S), tuple(V), tuple(Sdot))
+
+
+def _jacobian_via_link1(chain: Chain, loc: "Coordinates", tool: tuple[sp.Matrix, sp.Matrix],
+                        b: ProgramBuilder) -> sp.Matrix:
+    """J with its columns formed in link frame 1's axes, then rotated to the base: q_1 stays
+    out of the chain's products (fewer operations on arms whose later axes are parallel)."""
+    Rt, pt = tool
+    p_e = b.let_matrix(sp.Matrix(loc.p[-1]) + mm(sp.Matrix(loc.R[-1]), pt))
+    R0 = sp.Matrix(loc.R0)
+    cols = []
+    for joint, Si, o in zip(chain.joints, loc.S, loc.points):
+        w, v0 = sp.Matrix(Si)[:3, 0], sp.Matrix(Si)[3:, 0]
+        v = b.let_matrix(cross(w, p_e - sp.Matrix(o))) if joint.kind == "revolute" else v0
+        cols.append(sp.Matrix.vstack(b.let_matrix(mm(R0, v)), b.let_matrix(mm(R0, w))))
+    return sp.Matrix.hstack(*cols)
+
+
+@dataclass(frozen=True)
+class Coordinates:
+    """Link poses, motion vectors and velocities in the axes of a frame at pose (R0, p0) in the
+    base frame: a point x there is p0 + R0 x in base coordinates."""
+
+    R0: Mat
+    p0: Mat
+    R: tuple[Mat, ...]
+    p: tuple[Mat, ...]
+    points: tuple[Mat, ...]
+    S: tuple[Mat, ...]
+    V: tuple[Mat, ...]
+    Sdot: tuple[Mat, ...]
 
 
 def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
@@ -175,61 +279,33 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
     qd = tuple(sp.Symbol(f"qd{i + 1}", real=True) for i in range(n))
     pf = _ParamFactory(symbolic)
     b = ProgramBuilder()
-    R_prev, p_prev = sp.eye(3), sp.zeros(3, 1)
-    Rs, ps, axes, points, S, trig = [], [], [], [], [], []
-    for i, joint in enumerate(chain.joints):
-        Rf, pfix = fixed_transform(joint.origin, pf)
-        R_j = b.let_matrix(mm(R_prev, Rf))
-        o = b.let_matrix(p_prev + mm(R_prev, pfix))
-        Rpost, ppost = fixed_transform(joint.post, pf)
-        if joint.kind == "revolute":
-            s = b.let(sp.sin(q[i]), f"s{i + 1}")
-            c = b.let(sp.cos(q[i]), f"c{i + 1}")
-            trig.append((c, s))
-            Rq = rodrigues(joint.axis, c, s)
-            local_R = mm(Rq, Rpost).applyfunc(sp.expand)
-            local_p = mm(Rq, ppost).applyfunc(sp.expand)
-        else:
-            trig.append((sp.Integer(1), sp.Integer(0)))
-            local_R = Rpost
-            local_p = sp.Matrix([exact(a) for a in joint.axis]) * q[i] + ppost
-        R_k = b.let_matrix(mm(R_j, local_R).applyfunc(sp.expand))
-        p_k = b.let_matrix(o + mm(R_j, local_p).applyfunc(sp.expand))
-        z = b.let_matrix(mm(R_j, sp.Matrix([exact(a) for a in joint.axis])))
-        if joint.kind == "revolute":
-            Si = sp.Matrix.vstack(z, b.let_matrix(cross(o, z)))
-        else:
-            Si = sp.Matrix.vstack(sp.zeros(3, 1), z)
-        Rs.append(Mat(R_k)); ps.append(Mat(p_k)); axes.append(Mat(z)); points.append(Mat(o))
-        S.append(Mat(Si))
-        R_prev, p_prev = R_k, p_k
-
-    # Spatial velocities and the time derivatives of the motion vectors.
-    V, Sdot = [], []
-    v = sp.zeros(6, 1)
-    for i in range(n):
-        v = b.let_matrix(v + sp.Matrix(S[i]) * qd[i])
-        V.append(Mat(v))
-        Sdot.append(Mat(b.let_matrix(motion_cross(v, sp.Matrix(S[i])))))
+    trig: list[tuple[sp.Expr, sp.Expr]] = []
+    Rs, ps, axes, points, S = _link_frames(chain, pf, b, q, trig, 0, sp.eye(3), sp.zeros(3, 1))
+    R_prev, p_prev = sp.Matrix(Rs[-1]), sp.Matrix(ps[-1])
+    V, Sdot = _velocities(S, qd, b)
+    local = _link1_coordinates(chain, pf, b, q, qd, trig, Rs[0], ps[0])
 
     # Tip pose, J (linear rows: velocity of the tip origin) and Jdot.
     Rt, pt = fixed_transform(chain.tool, pf)
     R_e = b.let_matrix(mm(R_prev, Rt))
     p_e = b.let_matrix(p_prev + mm(R_prev, pt))
     cols, dcols = [], []
-    for i in range(n):
+    for i, joint in enumerate(chain.joints):
+        # revolute: the tip's velocity z_i x (p_e - o_i); prismatic: the axis
         w, v0 = sp.Matrix(S[i])[:3, 0], sp.Matrix(S[i])[3:, 0]
-        cols.append(sp.Matrix.vstack(b.let_matrix(v0 + cross(w, p_e)), w))
+        v = cross(w, p_e - sp.Matrix(points[i])) if joint.kind == "revolute" else v0
+        cols.append(sp.Matrix.vstack(b.let_matrix(v), w))
     Jm = sp.Matrix.hstack(*cols)
     pdot_e = b.let_matrix(mm(Jm[:3, :], sp.Matrix(qd)))
     for i in range(n):
         w, dw, dv0 = sp.Matrix(S[i])[:3, 0], sp.Matrix(Sdot[i])[:3, 0], sp.Matrix(Sdot[i])[3:, 0]
         dcols.append(sp.Matrix.vstack(b.let_matrix(dv0 + cross(dw, p_e) + cross(w, pdot_e)), dw))
     fk = sp.Matrix.vstack(sp.Matrix.hstack(R_e, p_e), sp.Matrix([[0, 0, 0, 1]]))
+    J_local = _jacobian_via_link1(chain, local, (Rt, pt), b)
     params = Parameters(symbolic, tuple(pf.values.items()))
     return Kinematics(chain, params, q, qd, b.freeze(), tuple(Rs), tuple(ps), tuple(axes),
                       tuple(points), tuple(S), tuple(V), tuple(Sdot), Mat(fk), Mat(Jm),
-                      Mat(sp.Matrix.hstack(*dcols)), tuple(trig))
+                      Mat(sp.Matrix.hstack(*dcols)), tuple(trig), local, Mat(J_local))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -298,9 +374,12 @@ def _com_inertial(link: Inertial, index: int, pf: _ParamFactory) -> tuple[sp.Exp
 
 def _world_body(kin: Kinematics, k: int, pf: _ParamFactory, standard: bool, g: sp.Matrix,
                 b: ProgramBuilder) -> _WorldBody:
-    """Link k's inertia, its rate of change, momentum and energies in base coordinates."""
-    link = kin.chain.links[k]
-    R, p, Vk = sp.Matrix(kin.R[k]), sp.Matrix(kin.p[k]), sp.Matrix(kin.V[k])
+    """Link k's inertia, its rate of change, momentum and energies in the base frame, in the
+    axes of kin.local (g is gravity in those axes); com is in base coordinates."""
+    link, loc = kin.chain.links[k], kin.local
+    R, p, Vk = sp.Matrix(loc.R[k]), sp.Matrix(loc.p[k]), sp.Matrix(loc.V[k])
+    R0, p0 = sp.Matrix(loc.R0), sp.Matrix(loc.p0)
+    g0 = mm(R0, g)                                # gravity in base coordinates
     w, v0 = Vk[:3, 0], Vk[3:, 0]
     W = sp.Matrix([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
     if standard:
@@ -314,15 +393,15 @@ def _world_body(kin: Kinematics, k: int, pf: _ParamFactory, standard: bool, g: s
         h = b.let_matrix(m * p + hr)
         Ibar = _sym(b, mm(RI, R.T) + m * (dot(p, p) * sp.eye(3) - mm(p, p.T))
                     + 2 * dot(p, hr) * sp.eye(3) - mm(p, hr.T) - mm(hr, p.T))
-        com = Mat(h / m)                          # for reading only; not in the program
+        com = Mat(p0 + mm(R0, h) / m)             # for reading only; not in the program
         WI = b.let_matrix(mm(W, Ibar))
         dh = b.let_matrix(m * v0 + cross(w, h))
         dIbar = _sym(b, WI + WI.T + 2 * dot(h, v0) * sp.eye(3) - mm(v0, h.T) - mm(h, v0.T))
-        pot = -dot(g, h)
+        pot = -dot(g, h) - m * dot(g0, p0)
     else:
         m, com_l, Ic = _com_inertial(link, k + 1, pf)
         c = b.let_matrix(p + mm(R, com_l))
-        com = Mat(c)
+        com = Mat(p0 + mm(R0, c))                 # for reading only; not in the program
         RI = b.let_matrix(mm(R, Ic).applyfunc(sp.expand))
         Iw = _sym(b, mm(RI, R.T))                                        # about the COM
         h = b.let_matrix(m * c)
@@ -333,7 +412,7 @@ def _world_body(kin: Kinematics, k: int, pf: _ParamFactory, standard: bool, g: s
         WI = b.let_matrix(mm(W, Iw))
         dIbar = _sym(b, WI + WI.T + m * (2 * dot(c, dc) * sp.eye(3) - mm(dc, c.T) - mm(c, dc.T)))
         dh = b.let_matrix(m * dc)
-        pot = -m * dot(g, c)
+        pot = -m * (dot(g, c) + dot(g0, p0))
     body = Inertia(m, h, Ibar)
     mom = b.let_matrix(body.apply(Vk))
     return _WorldBody(body, Inertia(sp.Integer(0), dh, dIbar), mom, com,
@@ -358,7 +437,7 @@ def _gravity_torques(kin: Kinematics, comp: list[Inertia], g: sp.Matrix, b: Prog
     G = sp.zeros(kin.n, 1)
     for i in range(kin.n):
         wrench = sp.Matrix.vstack(cross(comp[i].h, g), comp[i].m * g)
-        G[i] = b.let(-dot(sp.Matrix(kin.S[i]), wrench))
+        G[i] = b.let(-dot(sp.Matrix(kin.local.S[i]), wrench))
     return G
 
 
@@ -367,8 +446,8 @@ def _christoffel(kin: Kinematics, comp: list[Inertia], dcomp: list[Inertia],
     """C in Christoffel form over composite bodies (module docstring), and M_ij = S_i . Ic_j S_j
     from the same momenta Ic_j S_j."""
     n = kin.n
-    S = [sp.Matrix(s) for s in kin.S]
-    Sd = [sp.Matrix(s) for s in kin.Sdot]
+    S = [sp.Matrix(s) for s in kin.local.S]
+    Sd = [sp.Matrix(s) for s in kin.local.Sdot]
     C, M = sp.zeros(n, n), sp.zeros(n, n)
     for j in range(n):
         F = b.let_matrix(comp[j].apply(S[j]))                  # Ic_j S_j
@@ -464,9 +543,10 @@ def dynamics(kin: Kinematics, standard_parameters: bool = False) -> Dynamics:
     pf.values.update(dict(kin.parameters.values))
     g = _gravity(kin.chain, pf)
 
-    world = [_world_body(kin, k, pf, standard_parameters, g, b) for k in range(n)]
+    g1 = b.let_matrix(mm(sp.Matrix(kin.local.R0).T, g))     # gravity in link frame 1's axes
+    world = [_world_body(kin, k, pf, standard_parameters, g1, b) for k in range(n)]
     comp, dcomp, hcomp = _world_composites(world, b)
-    G_shared = _gravity_torques(kin, comp, g, b)
+    G_shared = _gravity_torques(kin, comp, g1, b)
     C, M_shared = _christoffel(kin, comp, dcomp, hcomp, b)
 
     steps = joint_steps(kin, pf, b)
