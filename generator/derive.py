@@ -161,6 +161,8 @@ class Kinematics:
     trig: tuple[tuple[sp.Expr, sp.Expr], ...] = ()  # (cos q_i, sin q_i); (1, 0) if prismatic
     local: "Coordinates | None" = None  # the same in link frame 1's axes (for the dynamics)
     J_local: Mat | None = None  # J again, formed in link frame 1's axes and rotated to the base
+    shifted: tuple[tuple[int, tuple[sp.Expr, sp.Expr]], ...] = ()  # (i, (cos, sin) of q_i +
+                                  # the fixed rotation about joint i's axis folded into it)
 
     @property
     def n(self) -> int:
@@ -168,27 +170,39 @@ class Kinematics:
 
 
 def _link_frames(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp.Symbol, ...],
-                 trig: list[tuple[sp.Expr, sp.Expr]], first: int, R_prev: sp.Matrix,
-                 p_prev: sp.Matrix) -> tuple[list[Mat], list[Mat], list[Mat], list[Mat], list[Mat]]:
+                 trig: list[tuple[sp.Expr, sp.Expr]], shifted: dict[int, tuple[sp.Expr, sp.Expr]],
+                 first: int, R_prev: sp.Matrix, p_prev: sp.Matrix
+                 ) -> tuple[list[Mat], list[Mat], list[Mat], list[Mat], list[Mat]]:
     """Rotations R_k, origins p_k, axes z_i, points o_i and motion vectors S_i of joints
     ``first``..n, from the pose (R_prev, p_prev) of link frame ``first - 1``; appends to
-    ``trig`` the (cos q_i, sin q_i) it binds (when trig does not hold them yet)."""
+    ``trig`` the (cos q_i, sin q_i) it binds (when trig does not hold them yet).
+
+    A fixed rotation by alpha about the joint's own axis (UR-like arms: rpy (0, pi/2, 0)
+    before a y axis) is folded into the joint's angle: ``shifted[i]`` holds cos and sin of
+    q_i + alpha (bound once, shared by every pass and by joint_steps).
+    """
     Rs, ps, axes, points, S = [], [], [], [], []
     for i in range(first, chain.n):
         joint = chain.joints[i]
         Rf, pfix = fixed_transform(joint.origin, pf)
+        if joint.kind == "revolute" and i >= len(trig):
+            trig.append((b.let(sp.cos(q[i]), f"c{i + 1}"), b.let(sp.sin(q[i]), f"s{i + 1}")))
+        elif i >= len(trig):
+            trig.append((sp.Integer(1), sp.Integer(0)))
+        cs = trig[i]
+        alpha = None if pf.symbolic or joint.kind != "revolute" else _angle_about(Rf, joint.axis)
+        if alpha is not None:
+            if i not in shifted:
+                shifted[i] = _shifted_trig(q[i], alpha, trig[i], b)
+            Rf, cs = sp.eye(3), shifted[i]
         R_j = b.let_matrix(mm(R_prev, Rf))
         o = b.let_matrix(p_prev + mm(R_prev, pfix))
         Rpost, ppost = fixed_transform(joint.post, pf)
         if joint.kind == "revolute":
-            if i >= len(trig):
-                trig.append((b.let(sp.cos(q[i]), f"c{i + 1}"), b.let(sp.sin(q[i]), f"s{i + 1}")))
-            Rq = rodrigues(joint.axis, *trig[i])
+            Rq = rodrigues(joint.axis, *cs)
             local_R = mm(Rq, Rpost).applyfunc(sp.expand)
             local_p = mm(Rq, ppost).applyfunc(sp.expand)
         else:
-            if i >= len(trig):
-                trig.append((sp.Integer(1), sp.Integer(0)))
             local_R = Rpost
             local_p = sp.Matrix([exact(a) for a in joint.axis]) * q[i] + ppost
         R_k = b.let_matrix(mm(R_j, local_R).applyfunc(sp.expand))
@@ -221,7 +235,7 @@ def _velocities(S: list[Mat], qd: tuple[sp.Symbol, ...], b: ProgramBuilder
 
 def _link1_coordinates(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp.Symbol, ...],
                        qd: tuple[sp.Symbol, ...], trig: list[tuple[sp.Expr, sp.Expr]],
-                       R1: Mat, p1: Mat) -> "Coordinates":
+                       shifted: dict[int, tuple[sp.Expr, sp.Expr]], R1: Mat, p1: Mat) -> "Coordinates":
     """The base-frame quantities of the dynamics in the axes of link frame 1 (pose R1, p1).
 
     Joint 1's motion vector is a constant there and q_1 drops out of every link pose, so the
@@ -232,7 +246,7 @@ def _link1_coordinates(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tu
     Rpost, ppost = fixed_transform(joint.post, pf)
     z = mm(Rpost.T, sp.Matrix([exact(a) for a in joint.axis]))
     o = -mm(Rpost.T, ppost)
-    Rs, ps, _, points, S = _link_frames(chain, pf, b, q, trig, 1, sp.eye(3), sp.zeros(3, 1))
+    Rs, ps, _, points, S = _link_frames(chain, pf, b, q, trig, shifted, 1, sp.eye(3), sp.zeros(3, 1))
     S = [Mat(_motion_vector(joint.kind, z, o, b))] + S
     V, Sdot = _velocities(S, qd, b)
     return Coordinates(R1, p1, tuple([Mat(sp.eye(3))] + Rs), tuple([Mat(sp.zeros(3, 1))] + ps),
@@ -280,10 +294,12 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
     pf = _ParamFactory(symbolic)
     b = ProgramBuilder()
     trig: list[tuple[sp.Expr, sp.Expr]] = []
-    Rs, ps, axes, points, S = _link_frames(chain, pf, b, q, trig, 0, sp.eye(3), sp.zeros(3, 1))
+    shifted: dict[int, tuple[sp.Expr, sp.Expr]] = {}
+    Rs, ps, axes, points, S = _link_frames(chain, pf, b, q, trig, shifted, 0, sp.eye(3),
+                                           sp.zeros(3, 1))
     R_prev, p_prev = sp.Matrix(Rs[-1]), sp.Matrix(ps[-1])
     V, Sdot = _velocities(S, qd, b)
-    local = _link1_coordinates(chain, pf, b, q, qd, trig, Rs[0], ps[0])
+    local = _link1_coordinates(chain, pf, b, q, qd, trig, shifted, Rs[0], ps[0])
 
     # Tip pose, J (linear rows: velocity of the tip origin) and Jdot.
     Rt, pt = fixed_transform(chain.tool, pf)
@@ -305,7 +321,8 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
     params = Parameters(symbolic, tuple(pf.values.items()))
     return Kinematics(chain, params, q, qd, b.freeze(), tuple(Rs), tuple(ps), tuple(axes),
                       tuple(points), tuple(S), tuple(V), tuple(Sdot), Mat(fk), Mat(Jm),
-                      Mat(sp.Matrix.hstack(*dcols)), tuple(trig), local, Mat(J_local))
+                      Mat(sp.Matrix.hstack(*dcols)), tuple(trig), local, Mat(J_local),
+                      tuple(sorted(shifted.items())))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -479,7 +496,8 @@ def joint_steps(kin: Kinematics, pf: _ParamFactory, b: ProgramBuilder) -> list[J
             alpha = None if pf.symbolic else _angle_about(R, joint.axis)
             if alpha is not None:
                 R = sp.eye(3)
-                c, s = _shifted_trig(kin.q[k], alpha, (c, s), b)
+                folded = dict(kin.shifted)
+                c, s = folded[k] if not before and k in folded else _shifted_trig(kin.q[k], alpha, (c, s), b)
             motion = Transform(rodrigues(joint.axis, c, s), sp.zeros(3, 1))
             sk = sp.Matrix.vstack(axis, sp.zeros(3, 1))
         else:
