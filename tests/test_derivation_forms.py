@@ -1,0 +1,105 @@
+"""Every alternative form of a quantity the derivation builds agrees with Pinocchio.
+
+The emitted functions use whichever form is cheapest (J in base-frame or link-frame-1 axes,
+G from joint-frame first moments, M and G of ``all`` from the composite bodies of C, the
+dynamics in link frame 1's axes, fixed rotations about a joint's own axis folded into its
+angle). Each form is checked here on its own, from the CasADi expressions (nothing compiled),
+on a URDF arm made to exercise them: a tilted first axis with an origin rotation (gravity
+then depends on q1 in link frame 1), a rotation about a joint's own axis by a quarter turn as
+UR URDFs write it (1.57079632679) and by a generic angle, parallel axes, a prismatic joint.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import generator
+from generator.casadi_functions import core_expressions
+from generator.derive import derive
+
+pin = pytest.importorskip("pinocchio")
+from oracle import oracle_from_file  # noqa: E402
+
+INERTIAL = ('<inertial><origin xyz="{c}" rpy="0.1 -0.2 0.3"/><mass value="{m}"/>'
+            '<inertia ixx="0.03" iyy="0.02" izz="0.025" ixy="0.001" ixz="-0.002" iyz="0.0015"/>'
+            '</inertial>')
+# (type, origin xyz, origin rpy, axis)
+JOINTS = [
+    ("revolute", "0.01 0.02 0.12", "0.2 -0.1 0.4", "0.6 0 0.8"),        # tilted first axis
+    ("revolute", "0 0.22 0", "0 1.57079632679 0", "0 1 0"),             # UR: about its own axis
+    ("revolute", "0 -0.17 0.61", "0 0 0", "0 1 0"),                     # parallel
+    ("revolute", "0 0 0.57", "0 0.7 0", "0 1 0"),                       # generic, own axis
+    ("prismatic", "0.05 0.1 0", "1.5708 0 0", "0 0 1"),
+    ("revolute", "0 0.11 0", "0 0 -1.57079632679", "0 0 1"),            # about its own axis
+    ("revolute", "0 0 0.12", "-1.57079632679 0 0", "0 1 0"),
+]
+
+
+def arm_urdf(path: Path) -> Path:
+    links = ['<link name="base"/>']
+    joints = []
+    for i, (kind, xyz, rpy, axis) in enumerate(JOINTS):
+        links.append(f'<link name="l{i + 1}">'
+                     + INERTIAL.format(c=f"0.0{i + 1} -0.02 0.1", m=1.0 + 0.5 * i) + "</link>")
+        parent = "base" if i == 0 else f"l{i}"
+        limit = '<limit lower="-1" upper="1" effort="10" velocity="1"/>'
+        joints.append(f'<joint name="j{i + 1}" type="{kind}"><parent link="{parent}"/>'
+                      f'<child link="l{i + 1}"/><origin xyz="{xyz}" rpy="{rpy}"/>'
+                      f'<axis xyz="{axis}"/>{limit}</joint>')
+    links.append('<link name="tool"/>')
+    joints.append(f'<joint name="tool_fix" type="fixed"><parent link="l{len(JOINTS)}"/>'
+                  '<child link="tool"/><origin xyz="0 0.09 0.03" rpy="-1.57079632679 0 0.3"/></joint>')
+    path.write_text('<robot name="forms">' + "".join(links + joints) + "</robot>")
+    return path
+
+
+def _relative(a, b) -> float:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return float(np.max(np.abs(a.reshape(b.shape) - b)) / max(1.0, float(np.max(np.abs(b)))))
+
+
+@pytest.fixture(scope="module")
+def forms(tmp_path_factory):
+    path = arm_urdf(tmp_path_factory.mktemp("forms") / "forms.urdf")
+    chain = generator.read(path, tip="tool")
+    dyn = derive(chain)
+    core = core_expressions(dyn)
+    return dyn, core, oracle_from_file(path, tip="tool")
+
+
+def test_every_form_matches_pinocchio(forms):
+    dyn, core, oracle = forms
+    q_, qd_ = core.symbols["q"], core.symbols["qd"]
+    env: dict = {}
+    from generator.casadi_functions import translate_program
+    for i in range(dyn.kinematics.n):
+        env[dyn.kinematics.q[i]], env[dyn.kinematics.qd[i]] = q_[i], qd_[i]
+        env[dyn.qdd[i]] = core.symbols["qdd"][i]
+    mat = translate_program(dyn, env)
+    kin = dyn.kinematics
+    exprs = {"J": mat(kin.J), "J_local": mat(kin.J_local), "Jdot": mat(kin.Jdot), "fk": mat(kin.fk),
+             "M": mat(dyn.M), "M_shared": mat(dyn.M_shared), "C": mat(dyn.C), "G": mat(dyn.G),
+             "G_shared": mat(dyn.G_shared), "bias": mat(dyn.rigid_bias)}
+    f = ca.Function("forms", [q_, qd_], list(exprs.values()))
+    rng = np.random.default_rng(5)
+    worst: dict[str, float] = {}
+    for _ in range(10):
+        q, qd = rng.uniform(-2, 2, kin.n), rng.uniform(-2, 2, kin.n)
+        got = dict(zip(exprs, f(q, qd)))
+        ref = {"J": oracle.J(q), "J_local": oracle.J(q), "Jdot": oracle.Jdot(q, qd), "fk": oracle.fk(q),
+               "M": oracle.M(q), "M_shared": oracle.M(q), "C": oracle.C(q, qd), "G": oracle.G(q),
+               "G_shared": oracle.G(q), "bias": oracle.rnea(q, qd, np.zeros(kin.n))}
+        for k in exprs:
+            worst[k] = max(worst.get(k, 0.0), _relative(got[k], ref[k]))
+    bad = {k: v for k, v in worst.items() if v > 1e-10}
+    assert not bad, f"forms disagree with Pinocchio: {bad}"
+
+
+def test_own_axis_rotations_are_folded(forms):
+    """The rotations about a joint's own axis became angle shifts (the fold is exercised)."""
+    dyn, _, _ = forms
+    assert [i for i, _ in dyn.kinematics.shifted] == [1, 3, 5]
