@@ -171,7 +171,8 @@ class Kinematics:
 
 def _link_frames(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp.Symbol, ...],
                  trig: list[tuple[sp.Expr, sp.Expr]], shifted: dict[int, tuple[sp.Expr, sp.Expr]],
-                 first: int, R_prev: sp.Matrix, p_prev: sp.Matrix
+                 first: int, R_prev: sp.Matrix, p_prev: sp.Matrix,
+                 legs: list[tuple[sp.Matrix, sp.Matrix]] | None = None
                  ) -> tuple[list[Mat], list[Mat], list[Mat], list[Mat], list[Mat]]:
     """Rotations R_k, origins p_k, axes z_i, points o_i and motion vectors S_i of joints
     ``first``..n, from the pose (R_prev, p_prev) of link frame ``first - 1``; appends to
@@ -179,7 +180,8 @@ def _link_frames(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp
 
     A fixed rotation by alpha about the joint's own axis (UR-like arms: rpy (0, pi/2, 0)
     before a y axis) is folded into the joint's angle: ``shifted[i]`` holds cos and sin of
-    q_i + alpha (bound once, shared by every pass and by joint_steps).
+    q_i + alpha (bound once, shared by every pass and by joint_steps). ``legs`` (if given)
+    receives per joint the displacements p_{i-1} -> o_i and o_i -> p_i.
     """
     Rs, ps, axes, points, S = [], [], [], [], []
     for i in range(first, chain.n):
@@ -196,7 +198,8 @@ def _link_frames(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp
                 shifted[i] = _shifted_trig(q[i], alpha, trig[i], b)
             Rf, cs = sp.eye(3), shifted[i]
         R_j = b.let_matrix(mm(R_prev, Rf))
-        o = b.let_matrix(p_prev + mm(R_prev, pfix))
+        fix = b.let_matrix(mm(R_prev, pfix))                  # p_{i-1} -> o_i
+        o = b.let_matrix(p_prev + fix)
         Rpost, ppost = fixed_transform(joint.post, pf)
         if joint.kind == "revolute":
             Rq = rodrigues(joint.axis, *cs)
@@ -206,7 +209,10 @@ def _link_frames(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp
             local_R = Rpost
             local_p = sp.Matrix([exact(a) for a in joint.axis]) * q[i] + ppost
         R_k = b.let_matrix(mm(R_j, local_R).applyfunc(sp.expand))
-        p_k = b.let_matrix(o + mm(R_j, local_p).applyfunc(sp.expand))
+        seg = b.let_matrix(mm(R_j, local_p).applyfunc(sp.expand))   # o_i -> p_i
+        p_k = b.let_matrix(o + seg)
+        if legs is not None:
+            legs.append((fix, seg))
         z = b.let_matrix(mm(R_j, sp.Matrix([exact(a) for a in joint.axis])))
         Rs.append(Mat(R_k)); ps.append(Mat(p_k)); axes.append(Mat(z)); points.append(Mat(o))
         S.append(Mat(_motion_vector(joint.kind, z, o, b)))
@@ -295,8 +301,9 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
     b = ProgramBuilder()
     trig: list[tuple[sp.Expr, sp.Expr]] = []
     shifted: dict[int, tuple[sp.Expr, sp.Expr]] = {}
+    legs: list[tuple[sp.Matrix, sp.Matrix]] = []
     Rs, ps, axes, points, S = _link_frames(chain, pf, b, q, trig, shifted, 0, sp.eye(3),
-                                           sp.zeros(3, 1))
+                                           sp.zeros(3, 1), legs)
     R_prev, p_prev = sp.Matrix(Rs[-1]), sp.Matrix(ps[-1])
     V, Sdot = _velocities(S, qd, b)
     local = _link1_coordinates(chain, pf, b, q, qd, trig, shifted, Rs[0], ps[0])
@@ -305,12 +312,17 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
     Rt, pt = fixed_transform(chain.tool, pf)
     R_e = b.let_matrix(mm(R_prev, Rt))
     p_e = b.let_matrix(p_prev + mm(R_prev, pt))
-    cols, dcols = [], []
-    for i, joint in enumerate(chain.joints):
-        # revolute: the tip's velocity z_i x (p_e - o_i); prismatic: the axis
+    cols: list[sp.Matrix] = [sp.Matrix()] * n
+    dcols = []
+    d = b.let_matrix(legs[-1][1] + mm(R_prev, pt))           # p_e - o_n
+    for i in reversed(range(n)):
+        # revolute: the tip's velocity z_i x (p_e - o_i); prismatic: the axis. The arms
+        # p_e - o_i accumulate from the tip, so the points o_i themselves are not needed.
         w, v0 = sp.Matrix(S[i])[:3, 0], sp.Matrix(S[i])[3:, 0]
-        v = cross(w, p_e - sp.Matrix(points[i])) if joint.kind == "revolute" else v0
-        cols.append(sp.Matrix.vstack(b.let_matrix(v), w))
+        v = cross(w, d) if chain.joints[i].kind == "revolute" else v0
+        cols[i] = sp.Matrix.vstack(b.let_matrix(v), w)
+        if i:
+            d = b.let_matrix(d + legs[i][0] + legs[i - 1][1])
     Jm = sp.Matrix.hstack(*cols)
     pdot_e = b.let_matrix(mm(Jm[:3, :], sp.Matrix(qd)))
     for i in range(n):
