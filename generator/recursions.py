@@ -218,19 +218,38 @@ def mass_matrix(steps: list[JointStep], bodies: list[Inertia], b: ProgramBuilder
     return M
 
 
-def _point_acceleration(w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, r: sp.Matrix) -> sp.Matrix:
-    """Acceleration of the body point at r, from the origin's acceleration a and w, dw."""
+def _point_acceleration(w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, r: sp.Matrix,
+                        A: sp.Matrix | None = None) -> sp.Matrix:
+    """Acceleration of the body point at r, from the origin's acceleration a and w, dw
+    (A: their acceleration matrix, when bound already)."""
     if _is_zero(r):
         return a
+    if A is not None:
+        return a + mm(A, r)
     return a + cross(dw, r) + cross(w, cross(w, r))
 
 
+def acceleration_matrix(w: sp.Matrix, dw: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
+    """A = [dw]x + [w]x [w]x, bound: A r = dw x r + w x (w x r) is the acceleration of the
+    body point at r relative to the origin's. Formed once per body (15 operations), it serves
+    the body's force (r = its first moment) and the child frame's origin; the two cross
+    products per vector cost 18 operations each time."""
+    sq = [b.let(x * x) for x in w]
+    wxy, wxz, wyz = b.let(w[0] * w[1]), b.let(w[0] * w[2]), b.let(w[1] * w[2])
+    return sp.Matrix([
+        [b.let(-(sq[1] + sq[2])), b.let(wxy - dw[2]), b.let(wxz + dw[1])],
+        [b.let(wxy + dw[2]), b.let(-(sq[0] + sq[2])), b.let(wyz - dw[0])],
+        [b.let(wxz - dw[1]), b.let(wyz + dw[0]), b.let(-(sq[0] + sq[1]))]])
+
+
 def _joint_kinematics(step: JointStep, w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, qd: sp.Expr,
-                      qdd: sp.Expr, b: ProgramBuilder) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+                      qdd: sp.Expr, b: ProgramBuilder, A: sp.Matrix | None = None
+                      ) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     """Angular velocity, angular acceleration and the origin's (classical) acceleration of
-    joint frame k from those of frame k-1, all in their own frame's coordinates."""
+    joint frame k from those of frame k-1 (A: frame k-1's acceleration matrix), all in their
+    own frame's coordinates."""
     fixed, motion = step.fixed, step.motion
-    a = _point_acceleration(w, dw, a, fixed.r)
+    a = _point_acceleration(w, dw, a, fixed.r, A)
     if not _is_identity(fixed.R):
         w, dw, a = (b.let_matrix(mm(fixed.R.T, x)) for x in (w, dw, a))
     else:
@@ -258,11 +277,13 @@ def newton_euler(steps: list[JointStep], bodies: list[Inertia], qd: tuple[sp.Exp
     """
     n = len(bodies)
     w, dw, a = sp.zeros(3, 1), sp.zeros(3, 1), -g
+    A = sp.zeros(3, 3)
     forces = []
     for k in range(n):
-        w, dw, a = _joint_kinematics(steps[k], w, dw, a, qd[k], qdd[k], b)
+        w, dw, a = _joint_kinematics(steps[k], w, dw, a, qd[k], qdd[k], b, A)
         body = bodies[k]
-        F = body.m * a + cross(dw, body.h) + cross(w, cross(w, body.h))
+        A = acceleration_matrix(w, dw, b)
+        F = body.m * a + mm(A, body.h)
         N = mm(body.Ibar, dw) + cross(w, b.let_matrix(mm(body.Ibar, w))) + cross(body.h, a)
         forces.append(b.let_matrix(sp.Matrix.vstack(N, F)))
     tau = [sp.Integer(0)] * n
