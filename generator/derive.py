@@ -37,7 +37,7 @@ computed kinematics and energies, and against Pinocchio.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import sympy as sp
@@ -554,7 +554,13 @@ def joint_frame_bodies(kin: Kinematics, pf: _ParamFactory, standard: bool,
     for k, (joint, link) in enumerate(zip(kin.chain.joints, kin.chain.links)):
         local = _link_inertia(link, k + 1, pf, standard)
         R, r = fixed_transform(joint.post, pf)
-        bodies.append(Transform(R, r).inertia_to_parent(local, b))
+        body = Transform(R, r).inertia_to_parent(local, b)
+        if not standard:
+            # centre of mass and inertia about it, exact (zeros kept), for Newton-Euler
+            _, com, Ic = _com_inertial(link, k + 1, pf)
+            body = replace(body, com=sp.Matrix(r + mm(R, com)).applyfunc(sp.expand),
+                           Icom=mm(mm(R, Ic), R.T).applyfunc(sp.expand))
+        bodies.append(body)
     return bodies
 
 

@@ -95,6 +95,8 @@ class Inertia:
     m: sp.Expr
     h: sp.Matrix
     Ibar: sp.Matrix
+    com: sp.Matrix | None = None    # centre of mass c = h / m [m], where known exactly
+    Icom: sp.Matrix | None = None   # inertia about the centre of mass [kg m^2], same axes
 
     def apply(self, s: sp.Matrix) -> sp.Matrix:
         """The momentum (a force [n; f]) of motion s = [w; v]."""
@@ -229,17 +231,58 @@ def _point_acceleration(w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, r: sp.Matrix,
     return a + cross(dw, r) + cross(w, cross(w, r))
 
 
-def acceleration_matrix(w: sp.Matrix, dw: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
-    """A = [dw]x + [w]x [w]x, bound: A r = dw x r + w x (w x r) is the acceleration of the
-    body point at r relative to the origin's. Formed once per body (15 operations), it serves
-    the body's force (r = its first moment) and the child frame's origin; the two cross
-    products per vector cost 18 operations each time."""
-    sq = [b.let(x * x) for x in w]
-    wxy, wxz, wyz = b.let(w[0] * w[1]), b.let(w[0] * w[2]), b.let(w[1] * w[2])
+@dataclass(frozen=True)
+class _Products:
+    """The quadratic monomials of an angular velocity w: squares and w_x w_y, w_x w_z, w_y w_z."""
+
+    sq: tuple[sp.Expr, sp.Expr, sp.Expr]
+    xy: sp.Expr
+    xz: sp.Expr
+    yz: sp.Expr
+
+
+def acceleration_matrix(w: sp.Matrix, dw: sp.Matrix, b: ProgramBuilder
+                        ) -> tuple[sp.Matrix, _Products]:
+    """A = [dw]x + [w]x [w]x, bound, and the monomials of w it is made of: A r = dw x r +
+    w x (w x r) is the acceleration of the body point at r relative to the origin's. Formed
+    once per body (15 operations), it serves the body's centre of mass and the child frame's
+    origin; the two cross products per vector cost 18 operations each time."""
+    sq = tuple(b.let(x * x) for x in w)
+    p = _Products(sq, b.let(w[0] * w[1]), b.let(w[0] * w[2]), b.let(w[1] * w[2]))  # type: ignore[arg-type]
+    A = sp.Matrix([
+        [b.let(-(sq[1] + sq[2])), b.let(p.xy - dw[2]), b.let(p.xz + dw[1])],
+        [b.let(p.xy + dw[2]), b.let(-(sq[0] + sq[2])), b.let(p.yz - dw[0])],
+        [b.let(p.xz - dw[1]), b.let(p.yz + dw[0]), b.let(-(sq[0] + sq[1]))]])
+    return A, p
+
+
+def _gyroscopic(J: sp.Matrix, p: _Products) -> sp.Matrix:
+    """w x (J w) for a constant symmetric J, linear in the monomials of w (shared with A):
+    a diagonal J costs 3 products."""
+    sq = p.sq
     return sp.Matrix([
-        [b.let(-(sq[1] + sq[2])), b.let(wxy - dw[2]), b.let(wxz + dw[1])],
-        [b.let(wxy + dw[2]), b.let(-(sq[0] + sq[2])), b.let(wyz - dw[0])],
-        [b.let(wxz - dw[1]), b.let(wyz + dw[0]), b.let(-(sq[0] + sq[1]))]])
+        J[0, 2] * p.xy - J[0, 1] * p.xz + (J[2, 2] - J[1, 1]) * p.yz + J[1, 2] * (sq[1] - sq[2]),
+        J[0, 1] * p.yz - J[1, 2] * p.xy + (J[0, 0] - J[2, 2]) * p.xz + J[0, 2] * (sq[2] - sq[0]),
+        J[1, 2] * p.xz - J[0, 2] * p.yz + (J[1, 1] - J[0, 0]) * p.xy + J[0, 1] * (sq[0] - sq[1])])
+
+
+def _body_wrench(body: Inertia, w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, A: sp.Matrix,
+                 p: _Products, b: ProgramBuilder) -> sp.Matrix:
+    """[N; F]: the moment about the frame's origin and the force that give the body its
+    motion (w, dw, a the origin's classical acceleration, A = [dw]x + [w]x^2).
+
+    With the centre of mass c and the inertia Ic about it known exactly and Ic (nearly)
+    diagonal: F = m (a + A c), N = Ic dw + w x (Ic w) + c x F, the gyroscopic term 3 products.
+    Otherwise about the origin, fewer operations for a full inertia: F = m a + A h,
+    N = Ibar dw + w x (Ibar w) + h x a.
+    """
+    if body.com is not None and body.Icom is not None and _off_diagonal(body.Icom) <= 1:
+        F = b.let_matrix(body.m * b.let_matrix(a + mm(A, body.com)))
+        N = mm(body.Icom, dw) + _gyroscopic(body.Icom, p) + cross(body.com, F)
+        return b.let_matrix(sp.Matrix.vstack(N.applyfunc(sp.expand), F))
+    F = body.m * a + mm(A, body.h)
+    N = mm(body.Ibar, dw) + cross(w, b.let_matrix(mm(body.Ibar, w))) + cross(body.h, a)
+    return b.let_matrix(sp.Matrix.vstack(N, F))
 
 
 def _joint_kinematics(step: JointStep, w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, qd: sp.Expr,
@@ -281,11 +324,8 @@ def newton_euler(steps: list[JointStep], bodies: list[Inertia], qd: tuple[sp.Exp
     forces = []
     for k in range(n):
         w, dw, a = _joint_kinematics(steps[k], w, dw, a, qd[k], qdd[k], b, A)
-        body = bodies[k]
-        A = acceleration_matrix(w, dw, b)
-        F = body.m * a + mm(A, body.h)
-        N = mm(body.Ibar, dw) + cross(w, b.let_matrix(mm(body.Ibar, w))) + cross(body.h, a)
-        forces.append(b.let_matrix(sp.Matrix.vstack(N, F)))
+        A, products = acceleration_matrix(w, dw, b)
+        forces.append(_body_wrench(bodies[k], w, dw, a, A, products, b))
     tau = [sp.Integer(0)] * n
     total = forces[n - 1]
     for k in reversed(range(n)):
@@ -338,3 +378,8 @@ def gravity_torques(steps: list[JointStep], bodies: list[Inertia], g: sp.Matrix,
 def _gravity_torque(s: sp.Matrix, m: sp.Expr, h: sp.Matrix, a: sp.Matrix, b: ProgramBuilder) -> sp.Expr:
     """s . [h x a; m a]: the torque that holds first moment h and mass m against acceleration a."""
     return b.let(sp.expand(dot(s[:3, 0], cross(h, a)) + m * dot(s[3:, 0], a)))
+
+
+def _off_diagonal(J: sp.Matrix) -> int:
+    """Nonzero entries of a symmetric 3x3 matrix above its diagonal."""
+    return sum(1 for i, j in ((0, 1), (0, 2), (1, 2)) if J[i, j] != 0)
