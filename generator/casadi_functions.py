@@ -134,12 +134,14 @@ def translate_program(dyn: Dynamics, env: dict[sp.Symbol, ca.SX]) -> Callable[[s
     return mat
 
 
-def _fewest_operations(inputs: list[ca.SX], candidates: list[ca.SX]) -> ca.SX:
+def _fewest_operations(inputs: list[ca.SX], candidates: list[ca.SX], index: bool = False):
     """Of equal expressions built along different derivations, the one with the fewest
-    operations after common subexpression elimination (the first on a tie)."""
-    def ops(y: ca.SX) -> int:
-        return count_operations(ca.Function("candidate", inputs, [ca.densify(y)], {"cse": True}))
-    return min(candidates, key=ops)
+    operations after common subexpression elimination (the first on a tie); its index if
+    ``index``."""
+    ops = [count_operations(ca.Function("candidate", inputs, [ca.densify(y)], {"cse": True}))
+           for y in candidates]
+    best = ops.index(min(ops))
+    return best if index else candidates[best]
 
 
 def core_expressions(dyn: Dynamics) -> CoreExpressions:
@@ -172,8 +174,13 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
     outputs: dict[str, tuple[ca.SX, ...]] = {
         "fk": (fk,), "J": (J_fewest,), "Jdot": (Jdot,), "M": (M,), "C": (C,), "G": (G,),
         "bias": (bias,), "inverse_dynamics": (tau_id,), "forward_dynamics": (qdd_fd,),
-        "all": (mat(dyn.M_shared), C, mat(dyn.G_shared), J, Jdot, fk),  # M, G from C's quantities
     }
+    # all: M and G from C's own composite bodies; the kinematics in C's axes (link frame 1)
+    # or the base frame's, whichever takes fewer operations together with the dynamics
+    shared = (mat(dyn.M_shared), C, mat(dyn.G_shared))
+    candidates = [shared + (J, Jdot, fk), shared + (mat(kin.J_local), mat(kin.Jdot_local), mat(kin.fk_local))]
+    outputs["all"] = candidates[_fewest_operations([q, qd], [ca.vertcat(*map(ca.vec, c)) for c in candidates],
+                                                   index=True)]
     return CoreExpressions({"q": q, "qd": qd, "qdd": qdd, "tau": tau}, outputs, armature)
 
 

@@ -163,6 +163,8 @@ class Kinematics:
     J_local: Mat | None = None  # J again, formed in link frame 1's axes and rotated to the base
     shifted: tuple[tuple[int, tuple[sp.Expr, sp.Expr]], ...] = ()  # (i, (cos, sin) of q_i +
                                   # the fixed rotation about joint i's axis folded into it)
+    Jdot_local: Mat | None = None  # Jdot and fk again, like J_local
+    fk_local: Mat | None = None
 
     @property
     def n(self) -> int:
@@ -259,19 +261,29 @@ def _link1_coordinates(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tu
                        tuple([Mat(o)] + points), tuple(S), tuple(V), tuple(Sdot))
 
 
-def _jacobian_via_link1(chain: Chain, loc: "Coordinates", tool: tuple[sp.Matrix, sp.Matrix],
-                        b: ProgramBuilder) -> sp.Matrix:
-    """J with its columns formed in link frame 1's axes, then rotated to the base: q_1 stays
-    out of the chain's products (fewer operations on arms whose later axes are parallel)."""
+def _kinematics_via_link1(chain: Chain, loc: "Coordinates", tool: tuple[sp.Matrix, sp.Matrix],
+                          b: ProgramBuilder) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+    """J, Jdot and fk formed in link frame 1's axes, then rotated to the base: q_1 stays out
+    of the chain's products (fewer operations on arms whose later axes are parallel), and
+    ``all`` shares them with the dynamics, which use the same axes. Every quantity there is a
+    base-frame one in other axes (the time derivatives are V x S, not derivatives of
+    coordinates), so one rotation by R0 maps each column back."""
     Rt, pt = tool
+    R0, p0 = sp.Matrix(loc.R0), sp.Matrix(loc.p0)
     p_e = b.let_matrix(sp.Matrix(loc.p[-1]) + mm(sp.Matrix(loc.R[-1]), pt))
-    R0 = sp.Matrix(loc.R0)
-    cols = []
-    for joint, Si, o in zip(chain.joints, loc.S, loc.points):
+    Vn = sp.Matrix(loc.V[-1])
+    pdot_e = b.let_matrix(Vn[3:, 0] + cross(Vn[:3, 0], p_e))
+    cols, dcols = [], []
+    for joint, Si, Sd, o in zip(chain.joints, loc.S, loc.Sdot, loc.points):
         w, v0 = sp.Matrix(Si)[:3, 0], sp.Matrix(Si)[3:, 0]
+        dw, dv0 = sp.Matrix(Sd)[:3, 0], sp.Matrix(Sd)[3:, 0]
         v = b.let_matrix(cross(w, p_e - sp.Matrix(o))) if joint.kind == "revolute" else v0
+        dv = b.let_matrix(dv0 + cross(dw, p_e) + cross(w, pdot_e))
         cols.append(sp.Matrix.vstack(b.let_matrix(mm(R0, v)), b.let_matrix(mm(R0, w))))
-    return sp.Matrix.hstack(*cols)
+        dcols.append(sp.Matrix.vstack(b.let_matrix(mm(R0, dv)), b.let_matrix(mm(R0, dw))))
+    R_e = mm(R0, mm(sp.Matrix(loc.R[-1]), Rt))
+    fk = sp.Matrix.vstack(sp.Matrix.hstack(R_e, p0 + mm(R0, p_e)), sp.Matrix([[0, 0, 0, 1]]))
+    return sp.Matrix.hstack(*cols), sp.Matrix.hstack(*dcols), fk
 
 
 @dataclass(frozen=True)
@@ -324,17 +336,18 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
         if i:
             d = b.let_matrix(d + legs[i][0] + legs[i - 1][1])
     Jm = sp.Matrix.hstack(*cols)
-    pdot_e = b.let_matrix(mm(Jm[:3, :], sp.Matrix(qd)))
+    Vn = sp.Matrix(V[-1])
+    pdot_e = b.let_matrix(Vn[3:, 0] + cross(Vn[:3, 0], p_e))     # J_v qd from the tip's twist
     for i in range(n):
         w, dw, dv0 = sp.Matrix(S[i])[:3, 0], sp.Matrix(Sdot[i])[:3, 0], sp.Matrix(Sdot[i])[3:, 0]
         dcols.append(sp.Matrix.vstack(b.let_matrix(dv0 + cross(dw, p_e) + cross(w, pdot_e)), dw))
     fk = sp.Matrix.vstack(sp.Matrix.hstack(R_e, p_e), sp.Matrix([[0, 0, 0, 1]]))
-    J_local = _jacobian_via_link1(chain, local, (Rt, pt), b)
+    J_local, Jdot_local, fk_local = _kinematics_via_link1(chain, local, (Rt, pt), b)
     params = Parameters(symbolic, tuple(pf.values.items()))
     return Kinematics(chain, params, q, qd, b.freeze(), tuple(Rs), tuple(ps), tuple(axes),
                       tuple(points), tuple(S), tuple(V), tuple(Sdot), Mat(fk), Mat(Jm),
                       Mat(sp.Matrix.hstack(*dcols)), tuple(trig), local, Mat(J_local),
-                      tuple(sorted(shifted.items())))
+                      tuple(sorted(shifted.items())), Mat(Jdot_local), Mat(fk_local))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -1,6 +1,7 @@
 """Every alternative form of a quantity the derivation builds agrees with Pinocchio.
 
-The emitted functions use whichever form is cheapest (J in base-frame or link-frame-1 axes,
+The emitted functions use whichever form is cheapest (J, Jdot and fk in base-frame or
+link-frame-1 axes,
 G from joint-frame first moments, M and G of ``all`` from the composite bodies of C, the
 dynamics in link frame 1's axes, fixed rotations about a joint's own axis folded into its
 angle). Each form is checked here on its own, from the CasADi expressions (nothing compiled),
@@ -82,6 +83,7 @@ def test_every_form_matches_pinocchio(forms):
     mat = translate_program(dyn, env)
     kin = dyn.kinematics
     exprs = {"J": mat(kin.J), "J_local": mat(kin.J_local), "Jdot": mat(kin.Jdot), "fk": mat(kin.fk),
+             "Jdot_local": mat(kin.Jdot_local), "fk_local": mat(kin.fk_local),
              "M": mat(dyn.M), "M_shared": mat(dyn.M_shared), "C": mat(dyn.C), "G": mat(dyn.G),
              "G_shared": mat(dyn.G_shared), "bias": mat(dyn.rigid_bias)}
     f = ca.Function("forms", [q_, qd_], list(exprs.values()))
@@ -91,6 +93,7 @@ def test_every_form_matches_pinocchio(forms):
         q, qd = rng.uniform(-2, 2, kin.n), rng.uniform(-2, 2, kin.n)
         got = dict(zip(exprs, f(q, qd)))
         ref = {"J": oracle.J(q), "J_local": oracle.J(q), "Jdot": oracle.Jdot(q, qd), "fk": oracle.fk(q),
+               "Jdot_local": oracle.Jdot(q, qd), "fk_local": oracle.fk(q),
                "M": oracle.M(q), "M_shared": oracle.M(q), "C": oracle.C(q, qd), "G": oracle.G(q),
                "G_shared": oracle.G(q), "bias": oracle.rnea(q, qd, np.zeros(kin.n))}
         for k in exprs:
