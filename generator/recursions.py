@@ -269,20 +269,35 @@ def _gyroscopic(J: sp.Matrix, p: _Products) -> sp.Matrix:
 def _body_wrench(body: Inertia, w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, A: sp.Matrix,
                  p: _Products, b: ProgramBuilder) -> sp.Matrix:
     """[N; F]: the moment about the frame's origin and the force that give the body its
-    motion (w, dw, a the origin's classical acceleration, A = [dw]x + [w]x^2).
+    motion (w, dw, a the origin's classical acceleration, A = [dw]x + [w]x^2), in whichever
+    of two forms takes fewer operations:
 
-    With the centre of mass c and the inertia Ic about it known exactly and Ic (nearly)
-    diagonal: F = m (a + A c), N = Ic dw + w x (Ic w) + c x F, the gyroscopic term 3 products.
-    Otherwise about the origin, fewer operations for a full inertia: F = m a + A h,
-    N = Ibar dw + w x (Ibar w) + h x a.
+    * about the origin: F = m a + A h, N = Ibar dw + w x (Ibar w) + h x a (a full inertia,
+      or sparse w, dw, a near the base);
+    * with the centre of mass c and the inertia Ic about it known exactly: F = m (a + A c),
+      N = Ic dw + w x (Ic w) + c x F, the gyroscopic term 3 products for a diagonal Ic.
     """
-    if body.com is not None and body.Icom is not None and _off_diagonal(body.Icom) <= 1:
-        F = b.let_matrix(body.m * b.let_matrix(a + mm(A, body.com)))
-        N = mm(body.Icom, dw) + _gyroscopic(body.Icom, p) + cross(body.com, F)
-        return b.let_matrix(sp.Matrix.vstack(N.applyfunc(sp.expand), F))
+    t = [sp.Dummy() for _ in range(3)]                 # stand-ins for bound intermediates
+    tv = sp.Matrix(t)
+    origin = (_ops(body.m * a + mm(A, body.h)) + _ops(mm(body.Ibar, w))
+              + _ops(mm(body.Ibar, dw) + cross(w, tv) + cross(body.h, a)))
+    if body.com is not None and body.Icom is not None:
+        ac = a + mm(A, body.com)
+        centre = (_ops(ac) + _ops(body.m * tv)
+                  + _ops((mm(body.Icom, dw) + _gyroscopic(body.Icom, p) + cross(body.com, tv))
+                         .applyfunc(sp.expand)))
+        if centre < origin:
+            F = b.let_matrix(body.m * b.let_matrix(ac))
+            N = mm(body.Icom, dw) + _gyroscopic(body.Icom, p) + cross(body.com, F)
+            return b.let_matrix(sp.Matrix.vstack(N.applyfunc(sp.expand), F))
     F = body.m * a + mm(A, body.h)
     N = mm(body.Ibar, dw) + cross(w, b.let_matrix(mm(body.Ibar, w))) + cross(body.h, a)
     return b.let_matrix(sp.Matrix.vstack(N, F))
+
+
+def _ops(m: sp.Matrix) -> int:
+    """Arithmetic operations of the entries of m, as written (no sharing between entries)."""
+    return sum(int(sp.count_ops(x)) for x in m)
 
 
 def _joint_kinematics(step: JointStep, w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, qd: sp.Expr,
@@ -379,7 +394,3 @@ def _gravity_torque(s: sp.Matrix, m: sp.Expr, h: sp.Matrix, a: sp.Matrix, b: Pro
     """s . [h x a; m a]: the torque that holds first moment h and mass m against acceleration a."""
     return b.let(sp.expand(dot(s[:3, 0], cross(h, a)) + m * dot(s[3:, 0], a)))
 
-
-def _off_diagonal(J: sp.Matrix) -> int:
-    """Nonzero entries of a symmetric 3x3 matrix above its diagonal."""
-    return sum(1 for i, j in ((0, 1), (0, 2), (1, 2)) if J[i, j] != 0)
