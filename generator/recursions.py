@@ -297,7 +297,18 @@ def _body_wrench(body: Inertia, w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, A: sp
 
 def _ops(m: sp.Matrix) -> int:
     """Arithmetic operations of the entries of m, as written (no sharing between entries)."""
-    return sum(int(sp.count_ops(x)) for x in m)
+    return sum(_count(x) for x in m)
+
+
+def _count(e: sp.Basic) -> int:
+    """Operations of one expression: n - 1 per sum or product of n terms, a factor -1 taken by
+    the subtraction it becomes, 1 per power (sympy's count_ops is ten times slower)."""
+    if e.is_Atom:
+        return 0
+    n = len(e.args) - 1 if (e.is_Add or e.is_Mul) else 1
+    if e.is_Mul and e.args[0] == -1:
+        n -= 1
+    return n + sum(_count(a) for a in e.args)
 
 
 def _joint_kinematics(step: JointStep, w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, qd: sp.Expr,
