@@ -270,45 +270,29 @@ def _body_wrench(body: Inertia, w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, A: sp
                  p: _Products, b: ProgramBuilder) -> sp.Matrix:
     """[N; F]: the moment about the frame's origin and the force that give the body its
     motion (w, dw, a the origin's classical acceleration, A = [dw]x + [w]x^2), in whichever
-    of two forms takes fewer operations:
+    of two forms takes fewer operations (_centre_pays):
 
     * about the origin: F = m a + A h, N = Ibar dw + w x (Ibar w) + h x a (a full inertia,
       or sparse w, dw, a near the base);
     * with the centre of mass c and the inertia Ic about it known exactly: F = m (a + A c),
       N = Ic dw + w x (Ic w) + c x F, the gyroscopic term 3 products for a diagonal Ic.
     """
-    t = [sp.Dummy() for _ in range(3)]                 # stand-ins for bound intermediates
-    tv = sp.Matrix(t)
-    origin = (_ops(body.m * a + mm(A, body.h)) + _ops(mm(body.Ibar, w))
-              + _ops(mm(body.Ibar, dw) + cross(w, tv) + cross(body.h, a)))
-    if body.com is not None and body.Icom is not None:
-        ac = a + mm(A, body.com)
-        centre = (_ops(ac) + _ops(body.m * tv)
-                  + _ops((mm(body.Icom, dw) + _gyroscopic(body.Icom, p) + cross(body.com, tv))
-                         .applyfunc(sp.expand)))
-        if centre < origin:
-            F = b.let_matrix(body.m * b.let_matrix(ac))
-            N = mm(body.Icom, dw) + _gyroscopic(body.Icom, p) + cross(body.com, F)
-            return b.let_matrix(sp.Matrix.vstack(N.applyfunc(sp.expand), F))
+    if body.com is not None and body.Icom is not None and _centre_pays(body.Icom, w, a):
+        F = b.let_matrix(body.m * b.let_matrix(a + mm(A, body.com)))
+        N = mm(body.Icom, dw) + _gyroscopic(body.Icom, p) + cross(body.com, F)
+        return b.let_matrix(sp.Matrix.vstack(N.applyfunc(sp.expand), F))
     F = body.m * a + mm(A, body.h)
     N = mm(body.Ibar, dw) + cross(w, b.let_matrix(mm(body.Ibar, w))) + cross(body.h, a)
     return b.let_matrix(sp.Matrix.vstack(N, F))
 
 
-def _ops(m: sp.Matrix) -> int:
-    """Arithmetic operations of the entries of m, as written (no sharing between entries)."""
-    return sum(_count(x) for x in m)
-
-
-def _count(e: sp.Basic) -> int:
-    """Operations of one expression: n - 1 per sum or product of n terms, a factor -1 taken by
-    the subtraction it becomes, 1 per power (sympy's count_ops is ten times slower)."""
-    if e.is_Atom:
-        return 0
-    n = len(e.args) - 1 if (e.is_Add or e.is_Mul) else 1
-    if e.is_Mul and e.args[0] == -1:
-        n -= 1
-    return n + sum(_count(a) for a in e.args)
+def _centre_pays(Ic: sp.Matrix, w: sp.Matrix, a: sp.Matrix) -> bool:
+    """Whether the centre-of-mass form takes fewer operations (measured on the shipped arms
+    and synthetic chains): Ic with at most one product of inertia, and w and a with more than
+    two nonzero components between them (the first body of a vertical chain, w and a both
+    along its axis, keeps the origin form: there h x a and w x (Ibar w) are cheap)."""
+    nonzero = sum(1 for x in (*w, *a) if x != 0)
+    return sum(1 for i, j in ((0, 1), (0, 2), (1, 2)) if Ic[i, j] != 0) <= 1 and nonzero > 2
 
 
 def _joint_kinematics(step: JointStep, w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, qd: sp.Expr,
