@@ -152,6 +152,16 @@ def translate_program(dyn: Dynamics, env: dict[sp.Symbol, ca.SX]) -> Callable[[s
     return mat
 
 
+def _fewest_operations(inputs: list[ca.SX], candidates: list[ca.SX], index: bool = False):
+    """Of equal expressions built along different derivations, the one with the fewest
+    operations after common subexpression elimination (the first on a tie); its index if
+    ``index``."""
+    ops = [count_operations(ca.Function("candidate", inputs, [ca.densify(y)], {"cse": True}))
+           for y in candidates]
+    best = ops.index(min(ops))
+    return best if index else candidates[best]
+
+
 def core_expressions(dyn: Dynamics) -> CoreExpressions:
     """Translate the numeric derivation and apply the joint law (joint_law.py)."""
     kin = dyn.kinematics
@@ -169,6 +179,7 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
     mat = translate_program(dyn, env)
     M, C, G = mat(dyn.M), mat(dyn.C), mat(dyn.G)
     J, Jdot, fk = mat(kin.J), mat(kin.Jdot), mat(kin.fk)
+    J_fewest = _fewest_operations([q], [J, mat(kin.J_local)])
     armature = ca.DM([j.armature for j in chain.joints])
     viscous = ca.DM([j.viscous for j in chain.joints])
     coulomb = ca.DM([j.coulomb for j in chain.joints])
@@ -179,10 +190,15 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
     qdd_fd = _cholesky_solve(M + ca.diag(armature),
                              joint_law.forward_dynamics_rhs(tau, bias, qd, viscous, coulomb, ca.sign))
     outputs: dict[str, tuple[ca.SX, ...]] = {
-        "fk": (fk,), "J": (J,), "Jdot": (Jdot,), "M": (M,), "C": (C,), "G": (G,),
+        "fk": (fk,), "J": (J_fewest,), "Jdot": (Jdot,), "M": (M,), "C": (C,), "G": (G,),
         "bias": (bias,), "inverse_dynamics": (tau_id,), "forward_dynamics": (qdd_fd,),
-        "all": (mat(dyn.M_shared), C, G, J, Jdot, fk),   # M from C's own quantities
     }
+    # all: M and G from C's own composite bodies; the kinematics in C's axes (link frame 1)
+    # or the base frame's, whichever takes fewer operations together with the dynamics
+    shared = (mat(dyn.M_shared), C, mat(dyn.G_shared))
+    candidates = [shared + (J, Jdot, fk), shared + (mat(kin.J_local), mat(kin.Jdot_local), mat(kin.fk_local))]
+    outputs["all"] = candidates[_fewest_operations([q, qd], [ca.vertcat(*map(ca.vec, c)) for c in candidates],
+                                                   index=True)]
     return CoreExpressions({"q": q, "qd": qd, "qdd": qdd, "tau": tau}, outputs, armature)
 
 

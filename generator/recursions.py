@@ -95,6 +95,8 @@ class Inertia:
     m: sp.Expr
     h: sp.Matrix
     Ibar: sp.Matrix
+    com: sp.Matrix | None = None    # centre of mass c = h / m [m], where known exactly
+    Icom: sp.Matrix | None = None   # inertia about the centre of mass [kg m^2], same axes
 
     def apply(self, s: sp.Matrix) -> sp.Matrix:
         """The momentum (a force [n; f]) of motion s = [w; v]."""
@@ -218,19 +220,89 @@ def mass_matrix(steps: list[JointStep], bodies: list[Inertia], b: ProgramBuilder
     return M
 
 
-def _point_acceleration(w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, r: sp.Matrix) -> sp.Matrix:
-    """Acceleration of the body point at r, from the origin's acceleration a and w, dw."""
+def _point_acceleration(w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, r: sp.Matrix,
+                        A: sp.Matrix | None = None) -> sp.Matrix:
+    """Acceleration of the body point at r, from the origin's acceleration a and w, dw
+    (A: their acceleration matrix, when bound already)."""
     if _is_zero(r):
         return a
+    if A is not None:
+        return a + mm(A, r)
     return a + cross(dw, r) + cross(w, cross(w, r))
 
 
+@dataclass(frozen=True)
+class _Products:
+    """The quadratic monomials of an angular velocity w: squares and w_x w_y, w_x w_z, w_y w_z."""
+
+    sq: tuple[sp.Expr, sp.Expr, sp.Expr]
+    xy: sp.Expr
+    xz: sp.Expr
+    yz: sp.Expr
+
+
+def acceleration_matrix(w: sp.Matrix, dw: sp.Matrix, b: ProgramBuilder
+                        ) -> tuple[sp.Matrix, _Products]:
+    """A = [dw]x + [w]x [w]x, bound, and the monomials of w it is made of: A r = dw x r +
+    w x (w x r) is the acceleration of the body point at r relative to the origin's. Formed
+    once per body (15 operations), it serves the body's centre of mass and the child frame's
+    origin; the two cross products per vector cost 18 operations each time."""
+    sq = tuple(b.let(x * x) for x in w)
+    p = _Products(sq, b.let(w[0] * w[1]), b.let(w[0] * w[2]), b.let(w[1] * w[2]))  # type: ignore[arg-type]
+    A = sp.Matrix([
+        [b.let(-(sq[1] + sq[2])), b.let(p.xy - dw[2]), b.let(p.xz + dw[1])],
+        [b.let(p.xy + dw[2]), b.let(-(sq[0] + sq[2])), b.let(p.yz - dw[0])],
+        [b.let(p.xz - dw[1]), b.let(p.yz + dw[0]), b.let(-(sq[0] + sq[1]))]])
+    return A, p
+
+
+def _gyroscopic(J: sp.Matrix, p: _Products) -> sp.Matrix:
+    """w x (J w) for a constant symmetric J, linear in the monomials of w (shared with A):
+    a diagonal J costs 3 products."""
+    sq = p.sq
+    return sp.Matrix([
+        J[0, 2] * p.xy - J[0, 1] * p.xz + (J[2, 2] - J[1, 1]) * p.yz + J[1, 2] * (sq[1] - sq[2]),
+        J[0, 1] * p.yz - J[1, 2] * p.xy + (J[0, 0] - J[2, 2]) * p.xz + J[0, 2] * (sq[2] - sq[0]),
+        J[1, 2] * p.xz - J[0, 2] * p.yz + (J[1, 1] - J[0, 0]) * p.xy + J[0, 1] * (sq[0] - sq[1])])
+
+
+def _body_wrench(body: Inertia, w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, A: sp.Matrix,
+                 p: _Products, b: ProgramBuilder) -> sp.Matrix:
+    """[N; F]: the moment about the frame's origin and the force that give the body its
+    motion (w, dw, a the origin's classical acceleration, A = [dw]x + [w]x^2), in whichever
+    of two forms takes fewer operations (_centre_pays):
+
+    * about the origin: F = m a + A h, N = Ibar dw + w x (Ibar w) + h x a (a full inertia,
+      or sparse w, dw, a near the base);
+    * with the centre of mass c and the inertia Ic about it known exactly: F = m (a + A c),
+      N = Ic dw + w x (Ic w) + c x F, the gyroscopic term 3 products for a diagonal Ic.
+    """
+    if body.com is not None and body.Icom is not None and _centre_pays(body.Icom, w, a):
+        F = b.let_matrix(body.m * b.let_matrix(a + mm(A, body.com)))
+        N = mm(body.Icom, dw) + _gyroscopic(body.Icom, p) + cross(body.com, F)
+        return b.let_matrix(sp.Matrix.vstack(N.applyfunc(sp.expand), F))
+    F = body.m * a + mm(A, body.h)
+    N = mm(body.Ibar, dw) + cross(w, b.let_matrix(mm(body.Ibar, w))) + cross(body.h, a)
+    return b.let_matrix(sp.Matrix.vstack(N, F))
+
+
+def _centre_pays(Ic: sp.Matrix, w: sp.Matrix, a: sp.Matrix) -> bool:
+    """Whether the centre-of-mass form takes fewer operations (measured on the shipped arms
+    and synthetic chains): Ic with at most one product of inertia, and w and a with more than
+    two nonzero components between them (the first body of a vertical chain, w and a both
+    along its axis, keeps the origin form: there h x a and w x (Ibar w) are cheap)."""
+    nonzero = sum(1 for x in (*w, *a) if x != 0)
+    return sum(1 for i, j in ((0, 1), (0, 2), (1, 2)) if Ic[i, j] != 0) <= 1 and nonzero > 2
+
+
 def _joint_kinematics(step: JointStep, w: sp.Matrix, dw: sp.Matrix, a: sp.Matrix, qd: sp.Expr,
-                      qdd: sp.Expr, b: ProgramBuilder) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+                      qdd: sp.Expr, b: ProgramBuilder, A: sp.Matrix | None = None
+                      ) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     """Angular velocity, angular acceleration and the origin's (classical) acceleration of
-    joint frame k from those of frame k-1, all in their own frame's coordinates."""
+    joint frame k from those of frame k-1 (A: frame k-1's acceleration matrix), all in their
+    own frame's coordinates."""
     fixed, motion = step.fixed, step.motion
-    a = _point_acceleration(w, dw, a, fixed.r)
+    a = _point_acceleration(w, dw, a, fixed.r, A)
     if not _is_identity(fixed.R):
         w, dw, a = (b.let_matrix(mm(fixed.R.T, x)) for x in (w, dw, a))
     else:
@@ -258,13 +330,12 @@ def newton_euler(steps: list[JointStep], bodies: list[Inertia], qd: tuple[sp.Exp
     """
     n = len(bodies)
     w, dw, a = sp.zeros(3, 1), sp.zeros(3, 1), -g
+    A = sp.zeros(3, 3)
     forces = []
     for k in range(n):
-        w, dw, a = _joint_kinematics(steps[k], w, dw, a, qd[k], qdd[k], b)
-        body = bodies[k]
-        F = body.m * a + cross(dw, body.h) + cross(w, cross(w, body.h))
-        N = mm(body.Ibar, dw) + cross(w, b.let_matrix(mm(body.Ibar, w))) + cross(body.h, a)
-        forces.append(b.let_matrix(sp.Matrix.vstack(N, F)))
+        w, dw, a = _joint_kinematics(steps[k], w, dw, a, qd[k], qdd[k], b, A)
+        A, products = acceleration_matrix(w, dw, b)
+        forces.append(_body_wrench(bodies[k], w, dw, a, A, products, b))
     tau = [sp.Integer(0)] * n
     total = forces[n - 1]
     for k in reversed(range(n)):
@@ -272,3 +343,49 @@ def newton_euler(steps: list[JointStep], bodies: list[Inertia], qd: tuple[sp.Exp
             total = b.let_matrix(forces[k] + steps[k + 1].force_to_parent(total, b))
         tau[k] = b.let(dot(steps[k].s, total))
     return sp.Matrix(tau)
+
+
+def gravity_torques(steps: list[JointStep], bodies: list[Inertia], g: sp.Matrix,
+                    b: ProgramBuilder) -> sp.Matrix:
+    """G (n x 1) [N m or N] from composite first moments in joint frames.
+
+    At rest Newton-Euler reduces to the base accelerated by -g: frame k sees a_k = -g in its
+    axes, the bodies beyond joint k weigh mc_k a_k with moment hc_k x a_k (mc_k, hc_k their
+    composite mass and first moment about frame k's origin), and G_k = s_k . [hc_k x a_k;
+    mc_k a_k]. A joint's own motion leaves s_k unchanged, so G_k is evaluated either after the
+    motion (a_k, hc_k) or before it (the parent's a rotated by the fixed part only, and hc_k
+    moved through the motion, which the parent needs anyway): the first joint needs no moved
+    hc, the last no rotated a.
+    """
+    n = len(bodies)
+    pre, post = [], []                     # a_k before and after joint k's motion
+    a = -g
+    for k in range(n):
+        if not _is_identity(steps[k].fixed.R):
+            a = b.let_matrix(mm(steps[k].fixed.R.T, a))
+        pre.append(a)
+        if (k < n - 1 or k == 0) and not _is_identity(steps[k].motion.R):
+            a = b.let_matrix(mm(steps[k].motion.R.T, a))
+        post.append(a)
+    G = [sp.Integer(0)] * n
+    m, h = bodies[n - 1].m, bodies[n - 1].h
+    for k in reversed(range(n)):
+        # (m, h): composite mass and first moment of bodies k..n about frame k's origin.
+        if k == 0:
+            G[k] = _gravity_torque(steps[k].s, m, h, post[k], b)
+            break
+        moved = steps[k].motion
+        hm = h if _is_identity(moved.R) else b.let_matrix(mm(moved.R, h).applyfunc(sp.expand))
+        hm = b.let_matrix(hm + m * moved.r) if not _is_zero(moved.r) else hm
+        G[k] = _gravity_torque(steps[k].s, m, hm, pre[k], b)
+        fixed, parent = steps[k].fixed, bodies[k - 1]
+        hf = hm if _is_identity(fixed.R) else mm(fixed.R, hm)
+        h = b.let_matrix(hf + m * fixed.r + parent.h)
+        m = b.let(m + parent.m)
+    return sp.Matrix(G)
+
+
+def _gravity_torque(s: sp.Matrix, m: sp.Expr, h: sp.Matrix, a: sp.Matrix, b: ProgramBuilder) -> sp.Expr:
+    """s . [h x a; m a]: the torque that holds first moment h and mass m against acceleration a."""
+    return b.let(sp.expand(dot(s[:3, 0], cross(h, a)) + m * dot(s[3:, 0], a)))
+
