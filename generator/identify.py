@@ -10,6 +10,16 @@ polynomial of degree ``order`` over a centred window of ``window`` samples, diff
 its centre; zero phase, needs uniform sampling), and the first and last window // 2 samples are
 dropped (they have no centred window).
 
+Data of a periodic excitation (period T and harmonics L known, e.g. from ``excitation``):
+qd and qdd come from a least-squares fit of the finite Fourier series of the excitation (below)
+to q over all samples, differentiated analytically (:func:`periodic_fit`; Swevers et al. 1997
+average the periods and differentiate in the frequency domain, the same estimate for whole
+periods). White position noise sigma then enters qdd only through the 2 L + 1 coefficients per
+joint fitted to all N samples, with standard deviation sqrt(2 / N sum_l (w l)^4) sigma: for
+Sawyer's excitation (T = 10 s, L = 5) and N = 10000 samples 0.17 sigma [1/s^2], where the
+Savitzky-Golay filter (window 21, order 4, at 100 Hz) gives 480 sigma; no edge samples are
+dropped and the fit has no smoothing bias on a band-limited trajectory.
+
 excitation: a finite Fourier series per joint (Swevers et al., IEEE T-RA 13(5), 1997)
 
     q_j(t) = q0_j + sum_{l=1}^{L} a_jl / (w l) sin(w l t) - b_jl / (w l) cos(w l t),
@@ -113,6 +123,32 @@ def savitzky_golay(t: np.ndarray, q: np.ndarray, window: int = 21, order: int = 
     return (t[idx], *out)
 
 
+def periodic_fit(t: np.ndarray, q: np.ndarray, period: float, harmonics: int
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """q, qd, qdd (N, n) of the least-squares fit to q of a Fourier series of ``harmonics``
+    harmonics of 1 / period [Hz] (module docstring); t (N,) [s] need not be uniform but must
+    cover at least one period (N samples of mean step h cover N h)."""
+    t, q = np.asarray(t, dtype=float), np.asarray(q, dtype=float)
+    if not (np.isfinite(period) and period > 0) or int(harmonics) != harmonics or harmonics < 1:
+        raise DataError(f"periodic fit: need period > 0 [s] and harmonics >= 1, got {period}, {harmonics}")
+    N = t.shape[0]
+    if N <= 2 * harmonics + 1:
+        raise DataError(f"periodic fit: {N} samples for {2 * harmonics + 1} coefficients per joint")
+    span = (t[-1] - t[0]) * N / (N - 1)             # N samples of step h cover N h
+    if span < period * (1 - 1e-9):
+        raise DataError(f"periodic fit: the data cover {span:.6g} s, less than one period "
+                        f"{period:g} s")
+    wl = 2 * np.pi / period * np.arange(1, int(harmonics) + 1)
+    S, C = np.sin(np.outer(t, wl)), np.cos(np.outer(t, wl))
+    coef, *_ = np.linalg.lstsq(np.column_stack([np.ones_like(t), S, C]), q, rcond=None)
+    L = wl.size
+    s, c = coef[1:L + 1], coef[L + 1:]                  # (L, n) sine and cosine amplitudes
+    qf = coef[0] + S @ s + C @ c
+    qd = C @ (s * wl[:, None]) - S @ (c * wl[:, None])
+    qdd = -(S @ (s * wl[:, None] ** 2) + C @ (c * wl[:, None] ** 2))
+    return qf, qd, qdd
+
+
 def _check_data(model: IdentificationModel, t, q, qd, qdd, tau):
     n, r = model.chain.n, model.base.count
     arrays = {"t": t, "q": q, "qd": qd, "qdd": qdd, "tau": tau}
@@ -144,19 +180,27 @@ def _check_data(model: IdentificationModel, t, q, qd, qdd, tau):
 
 
 def prepare_data(model: IdentificationModel, t, q, qd=None, qdd=None, tau=None, window: int = 21,
-                 order: int = 4) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+                 order: int = 4, period: float | None = None, harmonics: int | None = None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The checked samples (t, q, qd, qdd, tau) that :func:`least_squares` fits.
 
     Shapes and values are checked (DataError naming the array, sample and joint); without qd
-    and qdd they are estimated from q (savitzky_golay, the edge samples dropped); too few
-    samples for the base parameters is an error.
+    and qdd they are estimated from q: with ``period`` [s] and ``harmonics`` of a periodic
+    excitation by periodic_fit (q replaced by the fit, every sample kept), else by
+    savitzky_golay (the edge samples dropped); too few samples for the base parameters is an
+    error.
     """
+    if (period is None) != (harmonics is None):
+        raise DataError("give both period and harmonics of the excitation, or neither")
     if tau is None:
         raise DataError("tau: the measured joint torques are required")
     if (qd is None) != (qdd is None):
         raise DataError("give both qd and qdd, or neither (then they are estimated from q)")
     d = _check_data(model, t, q, qd, qdd, tau)
-    if qd is None:
+    if qd is None and period is not None:
+        qf, qdf, qddf = periodic_fit(d["t"], d["q"], float(period), int(harmonics))
+        d.update(q=qf, qd=qdf, qdd=qddf)
+    elif qd is None:
         t2, qf, qdf, qddf = savitzky_golay(d["t"], d["q"], window, order)
         k = window // 2
         d.update(t=t2, q=qf, qd=qdf, qdd=qddf, tau=d["tau"][k:d["tau"].shape[0] - k])
@@ -168,19 +212,21 @@ def prepare_data(model: IdentificationModel, t, q, qd=None, qdd=None, tau=None, 
 
 
 def least_squares(model: IdentificationModel | Chain, t, q, qd=None, qdd=None, tau=None,
-                  weights: np.ndarray | str | None = None, window: int = 21, order: int = 4
+                  weights: np.ndarray | str | None = None, window: int = 21, order: int = 4,
+                  period: float | None = None, harmonics: int | None = None
                   ) -> IdentificationResult:
     """Estimate the base parameters from samples (module docstring).
 
     t: (N,) [s]; q, qd, qdd, tau: (N, n) [rad, rad/s, rad/s^2, N m] (prismatic: m, N).
     qd and qdd may be None together: they are then estimated from q (savitzky_golay with
-    ``window`` and ``order``; the edge samples are dropped). weights: None, (n,) per-joint
+    ``window`` and ``order``; the edge samples are dropped), or with ``period`` [s] and
+    ``harmonics`` by periodic_fit (prepare_data). weights: None, (n,) per-joint
     weights (1 / sigma_j), or "auto".
     """
     if isinstance(model, Chain):
         model = identification_model(model)
     d = dict(zip(("t", "q", "qd", "qdd", "tau"),
-                 prepare_data(model, t, q, qd, qdd, tau, window, order)))
+                 prepare_data(model, t, q, qd, qdd, tau, window, order, period, harmonics)))
     n, r, N = model.chain.n, model.base.count, d["t"].shape[0]
     W = stacked(model.base_regressor, d["q"], d["qd"], d["qdd"])
     y = d["tau"].reshape(-1)

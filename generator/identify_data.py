@@ -11,7 +11,11 @@ an error (a typo would otherwise be ignored). qd and qdd come together or not at
 them they are estimated from q (identify.savitzky_golay).
 
 NPZ: arrays ``t`` (N,), ``q`` (N, n), ``tau`` (N, n) and optionally ``qd``, ``qdd`` (N, n);
-other arrays are ignored (an excitation NPZ can be extended with ``tau``).
+other arrays are ignored (an excitation NPZ can be extended with ``tau``), except ``period``
+[s] and ``harmonics`` (scalars) of a periodic excitation (``robot-dyngen excite`` writes the
+period and its Fourier coefficients ``a`` of shape (n, harmonics), which give the harmonics):
+with them, and without qd and qdd, those come from the periodic fit of identify.periodic_fit
+instead of the Savitzky-Golay filter.
 
 Units: t [s], q [rad | m], qd [rad/s | m/s], qdd [rad/s^2 | m/s^2], tau [N m | N].
 Every error is a DataError whose message starts with the file name.
@@ -32,7 +36,8 @@ QUANTITIES = ("q", "qd", "qdd", "tau")
 
 @dataclass(frozen=True)
 class MotionData:
-    """Samples of a recorded motion: t (N,) [s]; q, tau (N, n); qd, qdd (N, n) or None."""
+    """Samples of a recorded motion: t (N,) [s]; q, tau (N, n); qd, qdd (N, n) or None;
+    period [s] and harmonics of a periodic excitation, or None (module docstring)."""
 
     t: np.ndarray
     q: np.ndarray
@@ -40,6 +45,8 @@ class MotionData:
     qdd: np.ndarray | None
     tau: np.ndarray
     source: str = ""
+    period: float | None = None
+    harmonics: int | None = None
 
 
 def _columns(chain: Chain, quantity: str) -> list[tuple[str, str]]:
@@ -111,8 +118,19 @@ def read_npz(path: Path, chain: Chain) -> MotionData:
     if missing:
         raise DataError(f"{path}: arrays {', '.join(missing)} are missing; expected t (N,), "
                         f"q (N, {chain.n}), tau (N, {chain.n}) and optionally qd, qdd")
+    period, harmonics = arrays.get("period"), arrays.get("harmonics")
+    if harmonics is None and period is not None and "a" in arrays and arrays["a"].ndim == 2:
+        harmonics = arrays["a"].shape[1]
+    if (period is None) != (harmonics is None):
+        raise DataError(f"{path}: a periodic excitation needs both 'period' and 'harmonics' "
+                        "(or its coefficients 'a', shape (n, harmonics))")
+    if period is not None:
+        try:
+            period, harmonics = float(period), int(harmonics)
+        except (TypeError, ValueError):
+            raise DataError(f"{path}: 'period' and 'harmonics' must be scalars") from None
     return MotionData(arrays["t"], arrays["q"], arrays.get("qd"), arrays.get("qdd"), arrays["tau"],
-                      str(path))
+                      str(path), period, harmonics)
 
 
 def read_data(path: str | Path, chain: Chain) -> MotionData:

@@ -13,8 +13,19 @@ sampled every ``dt`` for ``periods`` periods; the true torques come from the pro
 inverse dynamics of the true chain (casadi_functions.build_functions of its own derivation,
 independent of the regressor); the sensors add Gaussian noise, torque_noise [N m] on tau and
 position_noise [rad] on q; qd and qdd are NOT given to identification, they come from q by the
-Savitzky-Golay filter (identify.py). Identification (identify_report.identify_chain, friction
-identified) then yields base parameters and an identified chain.
+periodic fit of identify.py (the measured data carry the excitation's period and harmonics, as
+an excitation file does; ``periodic=False`` uses the Savitzky-Golay filter instead).
+Identification (identify_report.identify_chain, friction identified) then yields base
+parameters and an identified chain.
+
+The default run is 20 periods of 10 s at 100 Hz (20000 samples). Identification error is
+estimation noise, not bias (measured on Sawyer, seed 0: the base-parameter errors are about one
+standard deviation each; without sensor noise the identified model tracks the circle within
+1.2x of the exact one; with the torque noise alone 0.064 mm, with the position noise alone
+0.017 mm after 2 periods), so the tracking error after identification falls with the length of
+the run: 2 periods (the previous default) gave 0.054 mm rms on the circle against 0.011 mm of
+the exact model, 20 periods 0.011 to 0.016 mm over noise seeds
+(``python -m controllers.experiments.identified sawyer``).
 
 Reported: torque prediction error (rms per joint of the noise-free true torque minus the model's)
 before (the description) and after (the identified chain), on the excitation and on a
@@ -108,16 +119,18 @@ def _rms(e: np.ndarray) -> list[float]:
 
 def experiment(robot: str = "sawyer", perturbation: Perturbation = Perturbation(),
                period: float = 10.0, harmonics: int = 5, samples: int = 200,
-               iterations: int = 100, dt: float = 0.01, periods: int = 2,
+               iterations: int = 100, dt: float = 0.01, periods: int = 20,
                torque_noise: float = 0.1, position_noise: float = 1e-4, noise_seed: int = 1,
-               out: str | Path | None = None, plots: bool = True) -> ExperimentResult:
+               out: str | Path | None = None, plots: bool = True, periodic: bool = True
+               ) -> ExperimentResult:
     """Run the experiment of the module docstring on ``robot`` and write into ``out`` (default a
     new temporary folder): the measured data (measured.npz: t, noisy q, noisy tau; the input
     of ``robot-dyngen identify ROBOT --data out/measured.npz``), the true and identified
     descriptions, report.md/json and figures of the identification, and metrics.json.
 
     iterations: of the excitation design; dt [s]: sampling step; torque_noise [N m] and
-    position_noise [rad]: standard deviations of the sensor noise.
+    position_noise [rad]: standard deviations of the sensor noise; periodic: differentiate q by
+    the periodic fit (else Savitzky-Golay).
     """
     from .regressor import regressor_functions
     from .robots import read, resolve
@@ -134,9 +147,11 @@ def experiment(robot: str = "sawyer", perturbation: Perturbation = Perturbation(
     tau_true = _torques(true, q, qd, qdd)
     rng = np.random.default_rng(noise_seed)
     data = MotionData(t, q + rng.normal(scale=position_noise, size=q.shape), None, None,
-                      tau_true + rng.normal(scale=torque_noise, size=tau_true.shape), "simulated")
+                      tau_true + rng.normal(scale=torque_noise, size=tau_true.shape), "simulated",
+                      period if periodic else None, harmonics if periodic else None)
     folder.mkdir(parents=True, exist_ok=True)
-    np.savez(folder / "measured.npz", t=data.t, q=data.q, tau=data.tau)
+    extra = dict(period=period, harmonics=harmonics) if periodic else {}
+    np.savez(folder / "measured.npz", t=data.t, q=data.q, tau=data.tau, **extra)
     ident = identify_chain(chain, data, friction=True, weights="auto", functions=F)
     source = resolve(robot)
     true_path = write_chain_description(true, source, folder, true.name,
@@ -147,6 +162,7 @@ def experiment(robot: str = "sawyer", perturbation: Perturbation = Perturbation(
     metrics = _metrics(chain, true, ident, (q, qd, qdd, tau_true), val.sample(t), perturbation,
                        dict(torque_noise=torque_noise, position_noise=position_noise, dt=dt,
                             periods=periods, period=period, harmonics=harmonics,
+                            differentiation="periodic fit" if periodic else "Savitzky-Golay",
                             excitation_condition=exc.condition))
     metrics["identification_report"] = rep
     (folder / "metrics.json").write_text(json.dumps(metrics, indent=1))

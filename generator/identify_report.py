@@ -4,7 +4,8 @@ a report (Markdown, JSON, figures) and an identified description that ``generate
 :func:`identify_chain` does the numerics (no files), :func:`write_outputs` the files;
 :func:`identify` is both from a robot name and a data file (the CLI's ``identify``).
 
-Steps: the data are read (identify_data.py) and checked; base parameters by (weighted) least
+Steps: the data are read (identify_data.py) and checked (qd and qdd from q by the periodic fit
+when the data carry the excitation's period and harmonics, else by Savitzky-Golay); base parameters by (weighted) least
 squares (identify.least_squares); physically consistent standard parameters whose base
 projection fits them (consistent.py, prior towards the description's parameters). Without
 ``friction`` the joint parameters stay those of the description and the rigid-body torque is
@@ -82,7 +83,8 @@ def identify_chain(chain: Chain, data: MotionData, friction: bool = True,
     model = identification_model(chain, friction=friction, functions=F)
     timings["derivation"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    t, q, qd, qdd, tau = prepare_data(model, data.t, data.q, data.qd, data.qdd, data.tau)
+    t, q, qd, qdd, tau = prepare_data(model, data.t, data.q, data.qd, data.qdd, data.tau,
+                                      period=data.period, harmonics=data.harmonics)
     nominal = standard_parameters(chain, joints=True)
     Yf = stacked(F["regressor_friction"], q, qd, qdd)               # (N n, 13 n)
     n = chain.n

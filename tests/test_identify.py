@@ -126,3 +126,39 @@ def test_bad_data_errors():
     with pytest.raises(DataError, match="does not excite") as err:
         least_squares(model, t, q2, qd2, qdd2, tau)
     assert "fv_2" in str(err.value) and "fc_2" in str(err.value)
+
+
+def test_periodic_fit_differentiates_a_periodic_excitation():
+    """The fit of the excitation's Fourier series: exact on noise-free data (against the series'
+    own analytic qd, qdd), and with position noise far less noisy than Savitzky-Golay."""
+    from generator.identify import periodic_fit
+    _, _, _, exc = setup("planar2")
+    t = np.arange(0, 3 * exc.period, 0.01)
+    q, qd, qdd = fourier(t, exc.a, exc.b, exc.q0, 2 * np.pi / exc.period)
+    qf, qdf, qddf = periodic_fit(t, q, exc.period, exc.a.shape[1])
+    assert np.allclose(qf, q, atol=1e-12) and np.allclose(qdf, qd, atol=1e-11)
+    assert np.allclose(qddf, qdd, atol=1e-10)
+    sigma = 1e-4
+    noisy = q + np.random.default_rng(0).normal(scale=sigma, size=q.shape)
+    _, _, qddf = periodic_fit(t, noisy, exc.period, exc.a.shape[1])
+    w = 2 * np.pi / exc.period * np.arange(1, exc.a.shape[1] + 1)
+    predicted = sigma * np.sqrt(2 / len(t) * np.sum(w ** 4))          # module docstring
+    assert np.std(qddf - qdd) < 2 * predicted
+    _, _, _, qdd_sg = savitzky_golay(t, noisy)
+    assert np.std(qdd_sg - qdd[10:-10]) > 100 * np.std(qddf - qdd)
+
+
+def test_periodic_fit_in_least_squares_and_errors():
+    from generator.identify import periodic_fit
+    chain, model, true, exc = setup("planar2")
+    t, q, qd, qdd, tau = simulate(true, exc)
+    res = least_squares(model, t, q, tau=tau, period=exc.period, harmonics=exc.a.shape[1])
+    expected = model.base.from_standard(standard_parameters(true, joints=True))
+    assert res.samples == len(t)                     # no edge samples dropped
+    assert np.all(np.abs(res.values - expected) <= 5 * res.std)
+    with pytest.raises(DataError, match="less than one period"):
+        periodic_fit(t[:100], q[:100], exc.period, 4)
+    with pytest.raises(DataError, match="harmonics >= 1"):
+        periodic_fit(t, q, exc.period, 0)
+    with pytest.raises(DataError, match="both period and harmonics"):
+        least_squares(model, t, q, tau=tau, period=exc.period)

@@ -237,3 +237,22 @@ def test_without_friction_keeps_the_description_joint_parameters():
     assert ident.chain.joints == chain.joints and ident.model.base.friction is False
     rms = np.sqrt(np.mean((tau - inverse_dynamics(ident.chain, q, qd, qdd)) ** 2, axis=0))
     assert np.all(rms < 1.25 * SIGMA), rms
+
+
+def test_npz_with_period_uses_the_periodic_fit(tmp_path):
+    """An NPZ that carries the excitation's period and harmonics (or its coefficients a) is
+    differentiated by the periodic fit: every sample is kept."""
+    from generator.identify_data import read_data
+    from generator.identify_experiment import experiment
+    res = experiment("planar2", samples=60, iterations=3, periods=2, out=tmp_path, plots=False)
+    data = read_data(tmp_path / "measured.npz", res.true)
+    assert (data.period, data.harmonics) == (10.0, 5)
+    assert res.ident.result.samples == len(data.t)
+    d = dict(np.load(tmp_path / "measured.npz"))
+    del d["harmonics"]
+    np.savez(tmp_path / "a.npz", a=np.zeros((2, 3)), **d)
+    assert read_data(tmp_path / "a.npz", res.true).harmonics == 3
+    del d["period"]
+    np.savez(tmp_path / "h.npz", harmonics=4, **d)
+    with pytest.raises(DataError, match="needs both 'period' and 'harmonics'"):
+        read_data(tmp_path / "h.npz", res.true)

@@ -13,7 +13,7 @@ and, as the baseline that needs no model beyond gravity, PD plus gravity compens
 nominal model. Reported: rms and max tip error [mm] of each, metrics.json and a figure.
 
     python -m controllers.experiments.identified sawyer --out out/identified
-runs the identification experiment first (about a minute for Sawyer), then the four runs.
+runs the identification experiment first (about two minutes for Sawyer), then the four runs.
 """
 
 from __future__ import annotations
