@@ -80,16 +80,26 @@ def test_regrouping_literature_forms():
     assert row["my_3"] == -2 * d3 and row["Iyy_2"] == 1
 
 
-def test_nonright_twist_and_urdf_fall_back_to_numbers():
-    """A twist of 0.7 rad (prismatic_arm) has coefficients with cos(0.7): those rows keep the
-    numbers; a URDF chain has no DH lengths (numeric method). Both equal the numeric base map."""
-    for chain, method in ((generator.read(str(DATA / "prismatic_arm.yaml")), "symbolic"),
-                          (generator.read(str(DATA / "odd_chain.yaml")), "numeric")):
+def test_nonright_twist_and_urdf_rotations_keep_numbers():
+    """A twist of 0.7 rad (prismatic_arm) and URDF origins with rpy (odd_chain: the lengths are
+    the origin translations x_i, y_i, z_i) give coefficients with cosines of those angles: such
+    entries keep their numbers, the rest are symbolic; all equal the numeric base map."""
+    for name, symbols in (("prismatic_arm.yaml", {"d_1", "a_1", "d_4", "a_4"}),
+                          ("odd_chain.yaml", {"z_1", "x_1", "y_2", "z_2", "x_3", "x_4"})):
+        chain = generator.read(str(DATA / name))
         reg = symbolic_regrouping(chain)
         base = base_parameters(chain, friction=True)
-        assert reg.method == method
+        assert reg.method == "symbolic" and symbols <= {s.name for s, _ in reg.lengths}
         assert np.abs(reg.K() - base.K).max() <= 1e-10 * np.abs(base.K).max()
-    assert not all(symbolic_regrouping(generator.read(str(DATA / "prismatic_arm.yaml"))).exact)
+        assert 0 < sum(reg.exact) < len(reg.exact)
+        floats = [c for row in reg.terms for _, c in row if isinstance(c, sp.Float)]
+        assert floats and all(_rational_or_none(float(c)) is None for c in floats)
+
+
+def _rational_or_none(x: float):
+    from fractions import Fraction
+    f = Fraction(x).limit_denominator(64)
+    return f if abs(float(f) - x) <= 1e-13 * max(1.0, abs(x)) else None
 
 
 def test_section_rows_show_every_regrouped_parameter():

@@ -2,9 +2,10 @@
 
 The base parameters are base_parameters.py's (numerical QR at random states, rank tolerance
 RANK_TOL); the coefficients of the regrouped parameters are symbolic for a DH chain, polynomials
-in its DH lengths recovered by regrouping.py, e.g. ``I_{1yy}^R = I_{1yy} - a_{2}^{2} m_{2} +
-I_{2yy} + (d_{3}^{2} - a_{2}^{2}) m_{3} - 2 d_{3} h_{3y} + ...`` (PUMA 560), and numbers
-(exact rationals where they are) for a URDF chain. Standard parameters are those of
+in its DH lengths (URDF: the translations x_i, y_i, z_i of the joint origins) recovered by
+regrouping.py, e.g. ``I_{1yy}^R = I_{1yy} - a_{2}^{2} m_{2} + I_{2yy} + (d_{3}^{2} - a_{2}^{2})
+m_{3} - 2 d_{3} h_{3y} + ...`` (PUMA 560); a coefficient that is no such polynomial stays a
+number. Standard parameters are those of
 parameters.py: mass m_i, first moment h_i = m_i c_i and inertia I_i about the ORIGIN of link
 frame i (not the centre of mass), armature and friction of joint i. Costs one derivation with
 symbolic lengths and standard parameters, 1 s for planar2, about 15 s for PUMA 560 and 30 s
@@ -103,4 +104,7 @@ def base_parameter_section(chain: Chain, friction: bool = True) -> dict:
     lengths = [f"{length_tex(sym)} = {_number(v)}" for sym, v in reg.lengths if sym in used]
     return {"count": base.count, "standard": len(base.standard_names), "friction": friction,
             "tolerance": _number(base.tolerance), "samples": base.samples, "rows": rows,
-            "method": reg.method, "exact": all(reg.exact), "lengths": lengths}
+            "method": reg.method, "exact": all(reg.exact), "lengths": lengths,
+            "length_kind": ("the DH lengths" if chain.kind.startswith("dh") else
+                            "the translations $x_i, y_i, z_i$ of the origin of joint $i$ in its "
+                            "parent link frame (the URDF origin xyz)")}
