@@ -47,7 +47,7 @@ class Identified:
     estimate: the consistent standard parameters; t, q, qd, qdd, tau: the samples fitted
     (after differentiation of position-only data); predicted: name -> (N, n) torques of
     ``"nominal"``, ``"base"`` (least squares) and ``"identified"`` (the identified chain);
-    timings [s] per step.
+    timings [s] per step; differentiation: how qd and qdd were obtained.
     """
 
     chain: Chain
@@ -63,6 +63,7 @@ class Identified:
     predicted: dict[str, np.ndarray]
     timings: dict[str, float]
     friction: bool
+    differentiation: str = ""
 
     def rms(self, name: str) -> np.ndarray:
         """Per-joint rms of tau - predicted[name] [N m | N]."""
@@ -103,8 +104,11 @@ def identify_chain(chain: Chain, data: MotionData, friction: bool = True,
     predicted = {"nominal": (Yf @ nominal).reshape(-1, n),
                  "base": (Wb @ result.values).reshape(-1, n) + offset,
                  "identified": (Yf @ pi_id).reshape(-1, n)}
+    how = ("given in the data" if data.qd is not None else
+           f"periodic fit of q (period {data.period:g} s, {data.harmonics} harmonics)"
+           if data.period is not None else "Savitzky-Golay filter of q (window 21, order 4)")
     return Identified(identified, chain, model, result, estimate, t, q, qd, qdd, tau, predicted,
-                      timings, friction)
+                      timings, friction, how)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -181,6 +185,7 @@ def report_data(ident: Identified, data_name: str, description: Path | None) -> 
     joints = list(ident.chain.joint_names)
     return {
         "robot": ident.nominal.name, "data": data_name, "samples": res.samples,
+        "differentiation": ident.differentiation,
         "friction": ident.friction, "weights": res.weights.tolist(),
         "condition_number": res.condition, "base_parameter_count": base.count,
         "residual_rms": {k: dict(zip(joints, ident.rms(k).tolist()))
@@ -199,7 +204,8 @@ def markdown(rep: dict) -> str:
     """report.md from :func:`report_data`."""
     joints = list(rep["residual_rms"]["base"])
     lines = [f"# Identification of {rep['robot']}", "",
-             f"Data: `{rep['data']}`, {rep['samples']} samples; friction "
+             f"Data: `{rep['data']}`, {rep['samples']} samples (qd, qdd: "
+             f"{rep.get('differentiation') or 'not recorded'}); friction "
              f"{'identified' if rep['friction'] else 'from the description'}; condition number of "
              f"the weighted base regressor {rep['condition_number']:.4g}; "
              f"{rep['base_parameter_count']} base parameters.", "",

@@ -248,6 +248,8 @@ def test_npz_with_period_uses_the_periodic_fit(tmp_path):
     data = read_data(tmp_path / "measured.npz", res.true)
     assert (data.period, data.harmonics) == (10.0, 5)
     assert res.ident.result.samples == len(data.t)
+    assert res.ident.differentiation == "periodic fit of q (period 10 s, 5 harmonics)"
+    assert "periodic fit of q" in (tmp_path / "report.md").read_text()
     d = dict(np.load(tmp_path / "measured.npz"))
     del d["harmonics"]
     np.savez(tmp_path / "a.npz", a=np.zeros((2, 3)), **d)
