@@ -4,7 +4,8 @@ a report (Markdown, JSON, figures) and an identified description that ``generate
 :func:`identify_chain` does the numerics (no files), :func:`write_outputs` the files;
 :func:`identify` is both from a robot name and a data file (the CLI's ``identify``).
 
-Steps: the data are read (identify_data.py) and checked; base parameters by (weighted) least
+Steps: the data are read (identify_data.py) and checked (qd and qdd from q by the periodic fit
+when the data carry the excitation's period and harmonics, else by Savitzky-Golay); base parameters by (weighted) least
 squares (identify.least_squares); physically consistent standard parameters whose base
 projection fits them (consistent.py, prior towards the description's parameters). Without
 ``friction`` the joint parameters stay those of the description and the rigid-body torque is
@@ -46,7 +47,7 @@ class Identified:
     estimate: the consistent standard parameters; t, q, qd, qdd, tau: the samples fitted
     (after differentiation of position-only data); predicted: name -> (N, n) torques of
     ``"nominal"``, ``"base"`` (least squares) and ``"identified"`` (the identified chain);
-    timings [s] per step.
+    timings [s] per step; differentiation: how qd and qdd were obtained.
     """
 
     chain: Chain
@@ -62,6 +63,7 @@ class Identified:
     predicted: dict[str, np.ndarray]
     timings: dict[str, float]
     friction: bool
+    differentiation: str = ""
 
     def rms(self, name: str) -> np.ndarray:
         """Per-joint rms of tau - predicted[name] [N m | N]."""
@@ -82,7 +84,8 @@ def identify_chain(chain: Chain, data: MotionData, friction: bool = True,
     model = identification_model(chain, friction=friction, functions=F)
     timings["derivation"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    t, q, qd, qdd, tau = prepare_data(model, data.t, data.q, data.qd, data.qdd, data.tau)
+    t, q, qd, qdd, tau = prepare_data(model, data.t, data.q, data.qd, data.qdd, data.tau,
+                                      period=data.period, harmonics=data.harmonics)
     nominal = standard_parameters(chain, joints=True)
     Yf = stacked(F["regressor_friction"], q, qd, qdd)               # (N n, 13 n)
     n = chain.n
@@ -101,8 +104,11 @@ def identify_chain(chain: Chain, data: MotionData, friction: bool = True,
     predicted = {"nominal": (Yf @ nominal).reshape(-1, n),
                  "base": (Wb @ result.values).reshape(-1, n) + offset,
                  "identified": (Yf @ pi_id).reshape(-1, n)}
+    how = ("given in the data" if data.qd is not None else
+           f"periodic fit of q (period {data.period:g} s, {data.harmonics} harmonics)"
+           if data.period is not None else "Savitzky-Golay filter of q (window 21, order 4)")
     return Identified(identified, chain, model, result, estimate, t, q, qd, qdd, tau, predicted,
-                      timings, friction)
+                      timings, friction, how)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -179,6 +185,7 @@ def report_data(ident: Identified, data_name: str, description: Path | None) -> 
     joints = list(ident.chain.joint_names)
     return {
         "robot": ident.nominal.name, "data": data_name, "samples": res.samples,
+        "differentiation": ident.differentiation,
         "friction": ident.friction, "weights": res.weights.tolist(),
         "condition_number": res.condition, "base_parameter_count": base.count,
         "residual_rms": {k: dict(zip(joints, ident.rms(k).tolist()))
@@ -197,7 +204,8 @@ def markdown(rep: dict) -> str:
     """report.md from :func:`report_data`."""
     joints = list(rep["residual_rms"]["base"])
     lines = [f"# Identification of {rep['robot']}", "",
-             f"Data: `{rep['data']}`, {rep['samples']} samples; friction "
+             f"Data: `{rep['data']}`, {rep['samples']} samples (qd, qdd: "
+             f"{rep.get('differentiation') or 'not recorded'}); friction "
              f"{'identified' if rep['friction'] else 'from the description'}; condition number of "
              f"the weighted base regressor {rep['condition_number']:.4g}; "
              f"{rep['base_parameter_count']} base parameters.", "",
