@@ -8,6 +8,7 @@ import numpy as np
 
 from .base import (Controller, ControllerError, JointTerms, Reference, RobotModel, compact_gain, default_task_rows,
                    gain_matrix, gain_times, model_evaluator)
+from .compiled_task import DampedLaw, task_law
 from .linalg import damped_gram_inverse
 from .se3 import pose_error
 
@@ -37,6 +38,10 @@ class ResolvedAcceleration(Controller):
 
     Kp [1/s^2], Kv [1/s]: scalar, vector of len(rows) or square symmetric positive definite.
     Output: joint torques [N m].
+
+    compiled: with all six rows on a model from ``generator.load``, a tick is one call of the
+    model's compiled law (:mod:`controllers.compiled_task`, the same arithmetic up to rounding);
+    None (default) uses it when available, False always takes the NumPy path, True requires it.
     """
 
     output = "torque"
@@ -45,7 +50,7 @@ class ResolvedAcceleration(Controller):
     def __init__(self, robot: RobotModel, Kp: float | Sequence[float] | np.ndarray,
                  Kv: float | Sequence[float] | np.ndarray, rows: Sequence[int] | None = None,
                  null_damping: float = 10.0, posture_gain: float = 0.0, q_rest: Sequence[float] | None = None,
-                 epsilon: float = 0.05, max_damping: float = 0.05):
+                 epsilon: float = 0.05, max_damping: float = 0.05, compiled: bool | None = None):
         super().__init__(robot)
         self.rows = tuple(default_task_rows(robot) if rows is None else rows)
         if not self.rows or len(set(self.rows)) != len(self.rows) or any(r not in range(6) for r in self.rows):
@@ -72,9 +77,23 @@ class ResolvedAcceleration(Controller):
         self._terms = model_evaluator(robot, ("M", "C", "G", "J", "Jdot", "fk"))
         joint_terms = JointTerms(robot)
         self._joint_terms = joint_terms if joint_terms.active else None
+        law = task_law(robot, "resolved_acceleration", compiled,
+                       None if self._all_rows else f"rows {self.rows} are not all six")
+        self._law = None if law is None else DampedLaw(law, robot.J, self.epsilon, self.max_damping)
+        q_rest = np.zeros(self.n) if self.q_rest is None else self.q_rest
+        self._gains = np.concatenate([self.Kp.ravel(), self.Kv.ravel(), [self.null_damping, self.posture_gain],
+                                      q_rest])
+        self._gains.setflags(write=False)
+
+    @property
+    def compiled(self) -> bool:
+        """True when a tick is one call of the model's compiled law."""
+        return self._law is not None
 
     def command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:
         d = self._task(ref)
+        if self._law is not None:
+            return self._law(q, qd, d.pose.reshape(16), d.twist, d.accel, self._gains)
         M, C, G, J, Jd, g = self._terms(q, qd)
         e = pose_error(d.pose, g)
         a = d.accel - Jd @ qd

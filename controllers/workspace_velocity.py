@@ -7,6 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .base import Controller, ControllerError, Reference, RobotModel, compact_gain, default_task_rows, gain_matrix, gain_times, model_evaluator
+from .compiled_task import DampedLaw, task_law
 from .linalg import damped_gram_inverse
 from .se3 import adjoint, body_to_tip_world, error_twist, se3_inverse, se3_log, spatial_to_tip_world
 
@@ -39,6 +40,10 @@ class WorkspaceVelocity(Controller):
     whose linear part is the velocity of the body point at the base origin) or "body"
     (Kp xi^b in tip axes). The feed-forward twist is the same rigid motion in every frame.
     "spatial" and "body" need all six rows. Output: joint velocities [rad/s].
+
+    compiled: with all six rows and frame "tip" on a model from ``generator.load``, a tick is
+    one call of the model's compiled law (:mod:`controllers.compiled_task`); None (default) uses
+    it when available, False always takes the NumPy path, True requires it.
     """
 
     output = "velocity"
@@ -47,7 +52,7 @@ class WorkspaceVelocity(Controller):
     def __init__(self, robot: RobotModel, Kp: float | Sequence[float] | np.ndarray,
                  rows: Sequence[int] | None = None, posture_gain: float = 0.0,
                  q_rest: Sequence[float] | None = None, epsilon: float = 0.05, max_damping: float = 0.05,
-                 frame: str = "tip"):
+                 frame: str = "tip", compiled: bool | None = None):
         super().__init__(robot)
         self.rows = tuple(default_task_rows(robot) if rows is None else rows)
         if not self.rows or len(set(self.rows)) != len(self.rows) or any(r not in range(6) for r in self.rows):
@@ -73,6 +78,18 @@ class WorkspaceVelocity(Controller):
         self._all_rows = self.rows == (0, 1, 2, 3, 4, 5)
         self._orientation = any(r >= 3 for r in self.rows)
         self._terms = model_evaluator(robot, ("J", "fk"))
+        unsupported = (None if self._all_rows and frame == "tip" else
+                       f"rows {self.rows} are not all six" if not self._all_rows else f"frame {frame!r} is not 'tip'")
+        law = task_law(robot, "workspace_velocity", compiled, unsupported)
+        self._law = None if law is None else DampedLaw(law, robot.J, self.epsilon, self.max_damping)
+        q_rest = np.zeros(self.n) if self.q_rest is None else self.q_rest
+        self._gains = np.concatenate([self.Kp.ravel(), [self.posture_gain], q_rest])
+        self._gains.setflags(write=False)
+
+    @property
+    def compiled(self) -> bool:
+        """True when a tick is one call of the model's compiled law."""
+        return self._law is not None
 
     def error_twist(self, g: np.ndarray, g_desired: np.ndarray) -> np.ndarray:
         """xi = blockdiag(R, R) log(g^-1 g_d)^vee: the error as a [pdot; w] twist at the tip, base axes.
@@ -89,6 +106,8 @@ class WorkspaceVelocity(Controller):
 
     def command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:
         d = self._task(ref)
+        if self._law is not None:
+            return self._law(q, d.pose.reshape(16), d.twist, self._gains)
         J, g = self._terms(q, qd)
         xi = self.error_twist(g, d.pose)
         # Desired twist, moved from the desired tip origin to the current one.

@@ -8,13 +8,16 @@ controllers (``ALL_FIELDS``, the order of the fused ``all`` output). Imports not
 
 Shapes: an int, or a named dimension: "n" the joint count, "p" the 10 n standard inertial
 parameters, "pf" the 13 n parameters with the joint ones (armature, viscous, Coulomb per joint),
-"b" the number of base parameters. An output of one dimension is a vector, returned with shape
+"b" the number of base parameters, "ra" and "wv" the gain vectors of the task group's laws
+(74 + n and 37 + n: see generator/task_space.py). An output of one dimension is a vector,
+returned with shape
 (rows,); two dimensions give a matrix, returned (rows, cols) in C order from Python and stored
 column-major in C.
 
 Groups: "core" is built by every ``generator.load``; "parameters" (regressors and
-parameter-dependent dynamics) and "derivatives" (analytic derivatives, discrete-time steps) are
-built on first use, into a sub-folder of the build (see build.generate_group).
+parameter-dependent dynamics), "derivatives" (analytic derivatives, discrete-time steps) and
+"task" (the task-space control laws of controllers/, one call a tick) are built on first use,
+into a sub-folder of the build (see build.generate_group).
 """
 
 from __future__ import annotations
@@ -24,12 +27,12 @@ from typing import Mapping, Union
 
 Dim = Union[int, str]          # a size, or a named dimension ("n", "p", "pf", "b")
 Dims = Mapping[str, int]
-GROUPS = ("core", "parameters", "derivatives")
+GROUPS = ("core", "parameters", "derivatives", "task")
 
 
 def dimensions(n: int, base: int = 0) -> dict[str, int]:
     """The named dimensions of a robot of n joints (base: its number of base parameters)."""
-    return {"n": n, "2n": 2 * n, "p": 10 * n, "pf": 13 * n, "b": base}
+    return {"n": n, "2n": 2 * n, "p": 10 * n, "pf": 13 * n, "b": base, "ra": 74 + n, "wv": 37 + n}
 
 
 @dataclass(frozen=True)
@@ -159,7 +162,25 @@ for _method, _what in (("rk4", "classic fourth-order Runge-Kutta"),
                     "derivatives"),
     )
 
-ALL_FUNCTIONS: tuple[FunctionDef, ...] = FUNCTIONS + PARAMETER_FUNCTIONS + DERIVATIVE_FUNCTIONS
+_pose = Argument("pose", (16,), "m")
+_twist = Argument("twist", (6,), "m/s, rad/s")
+_lam2 = Argument("lam2", (1,), "squared units of J")
+_frob2 = Argument("frob2", (1,), "inverse squared units of J J^T")
+TASK_FUNCTIONS: tuple[FunctionDef, ...] = (
+    FunctionDef("resolved_acceleration",
+                (_q, _qd, _pose, _twist, Argument("accel", (6,), "m/s^2, rad/s^2"),
+                 Argument("ra_gains", ("ra",), "1/s^2, 1/s"), _lam2),
+                (_tau, _frob2),
+                "the resolved acceleration torque with all six task rows, and ||(J J^T + lam2 I)^-1||_F^2",
+                "task"),
+    FunctionDef("workspace_velocity",
+                (_q, _pose, _twist, Argument("wv_gains", ("wv",), "1/s"), _lam2),
+                (Argument("qd_cmd", ("n",), "rad/s or m/s"), _frob2),
+                "the workspace velocity command (tip frame, all six rows), and ||(J J^T + lam2 I)^-1||_F^2",
+                "task"),
+)
+
+ALL_FUNCTIONS: tuple[FunctionDef, ...] = FUNCTIONS + PARAMETER_FUNCTIONS + DERIVATIVE_FUNCTIONS + TASK_FUNCTIONS
 BY_NAME: dict[str, FunctionDef] = {f.name: f for f in ALL_FUNCTIONS}
 
 

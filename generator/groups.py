@@ -14,6 +14,8 @@ numbers a group's manifest carries.
   the identity Pinocchio's computeABADerivatives uses. The step Jacobians propagate these
   through the stages of the integrator (no differentiation of the integrator itself), and every
   output is common-subexpression eliminated (casadi.cse).
+* "task": the task-space control laws (resolved acceleration, workspace velocity) in one call
+  each (task_space.py).
 """
 
 from __future__ import annotations
@@ -35,6 +37,9 @@ def group_specs(chain: Chain, name: str, prefix: str) -> tuple[dict[str, Functio
         return _parameter_specs(chain, prefix)
     if name == "derivatives":
         return _derivative_specs(chain, prefix), {}
+    if name == "task":
+        from .task_space import task_specs
+        return task_specs(chain, prefix), {}
     raise ValueError(f"no builder for function group {name!r}")
 
 

@@ -301,10 +301,12 @@ class Model:
     inverse_dynamics(q, qd, qdd), forward_dynamics(q, qd, tau), all(q, qd) (a named tuple
     M, C, G, J, Jdot, T): numpy in and out. robot.numpy: the generated pure-NumPy module.
 
-    On first use, two more groups of compiled functions are generated (then kept with the build):
+    On first use, more groups of compiled functions are generated (then kept with the build):
     parameters (robot.regressor, regressor_friction, regressor_slotine_li, base_regressor,
-    base_parameters, with_parameters, with_payload) and derivatives
+    base_parameters, with_parameters, with_payload), derivatives
     (robot.inverse_dynamics_derivatives, forward_dynamics_derivatives, step, step_jacobians).
+    and task (robot.resolved_acceleration, workspace_velocity: the task-space control laws in one
+    call a tick; built when a task-space controller of controllers/ first needs it).
     """
 
     def __init__(self, folder: Path, call_path: str = "auto", verbose: bool = False) -> None:
@@ -345,7 +347,7 @@ class Model:
     # -- the on-demand groups ------------------------------------------------------------------
 
     def group(self, name: str) -> FunctionSet:
-        """The compiled functions of group ``name`` ("parameters", "derivatives"), generated on
+        """The compiled functions of group ``name`` ("parameters", "derivatives", "task"), generated on
         first use into <build>/<name>/ (a few seconds to a minute, once)."""
         if name not in self._groups:
             from .manifest import read as read_manifest
@@ -457,6 +459,19 @@ class Model:
         if method not in ("rk4", "semi_implicit_euler"):
             raise ValueError(f"method must be 'rk4' or 'semi_implicit_euler', got {method!r}")
         return self._function("derivatives", f"step_{method}{suffix}")
+
+    @property
+    def resolved_acceleration(self) -> Any:
+        """(q, qd, pose (16,), twist (6,), accel (6,), ra_gains (74 + n,), lam2 (1,)) -> (tau, frob2):
+        the resolved acceleration law of controllers.ResolvedAcceleration (all six rows), compiled
+        (layout of the gains and the damping: generator/task_space.py)."""
+        return self._function("task", "resolved_acceleration")
+
+    @property
+    def workspace_velocity(self) -> Any:
+        """(q, pose (16,), twist (6,), wv_gains (37 + n,), lam2 (1,)) -> (qd_cmd, frob2): the
+        workspace velocity law of controllers.WorkspaceVelocity (frame "tip", all six rows), compiled."""
+        return self._function("task", "workspace_velocity")
 
     # -- other forms -----------------------------------------------------------------------------
 

@@ -122,11 +122,15 @@ def render_all(ctx: RenderContext, folder: Path, with_extension: bool) -> list[s
 
 _BINARY = {ca.OP_ADD: "{0} + {1}", ca.OP_SUB: "{0} - {1}", ca.OP_MUL: "{0} * {1}",
            ca.OP_DIV: "{0} / {1}", ca.OP_POW: "{0} ** {1}", ca.OP_CONSTPOW: "{0} ** {1}",
-           ca.OP_FMIN: "np.minimum({0}, {1})", ca.OP_FMAX: "np.maximum({0}, {1})"}
+           ca.OP_FMIN: "np.minimum({0}, {1})", ca.OP_FMAX: "np.maximum({0}, {1})",
+           ca.OP_ATAN2: "np.arctan2({0}, {1})", ca.OP_LT: "np.less({0}, {1})", ca.OP_LE: "np.less_equal({0}, {1})",
+           ca.OP_AND: "np.logical_and({0}, {1})", ca.OP_OR: "np.logical_or({0}, {1})",
+           ca.OP_IF_ELSE_ZERO: "np.where({0}, {1}, 0.0)"}
 _UNARY = {ca.OP_ASSIGN: "{0}", ca.OP_NEG: "-{0}", ca.OP_SQ: "{0} * {0}", ca.OP_TWICE: "2.0 * {0}",
           ca.OP_INV: "1.0 / {0}", ca.OP_SQRT: "sqrt({0})", ca.OP_SIN: "sin({0})",
           ca.OP_COS: "cos({0})", ca.OP_SIGN: "sign({0})", ca.OP_FABS: "fabs({0})",
-          ca.OP_EXP: "np.exp({0})", ca.OP_LOG: "np.log({0})", ca.OP_TAN: "np.tan({0})"}
+          ca.OP_EXP: "np.exp({0})", ca.OP_LOG: "np.log({0})", ca.OP_TAN: "np.tan({0})",
+          ca.OP_NOT: "np.logical_not({0})"}
 
 
 def numpy_body(spec: FunctionSpec) -> list[str]:

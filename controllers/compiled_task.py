@@ -1,0 +1,72 @@
+"""The compiled path of the task-space controllers: one call of the model's "task" group a tick.
+
+``generator.load`` models carry the laws of :class:`~controllers.ResolvedAcceleration` and
+:class:`~controllers.WorkspaceVelocity` as compiled functions (generator/task_space.py; the
+group is generated on first use, a few seconds, then kept with the build). They cover all six
+task rows (and the "tip" frame); any other configuration, or a model that is not a generated
+build, runs the NumPy path of the controller. Both paths compute the same law.
+
+Damping: the compiled law takes lam2 and returns f = ||(J J^T + lam2 I)^-1||_F^2. A tick calls
+it with lam2 = 0; when epsilon^4 f <= 1 the smallest singular value of J is at least epsilon,
+so no damping is due and the answer stands (the test of controllers.linalg.damped_gram_inverse).
+Otherwise lam2 comes from the smallest eigenvalue of J J^T (:func:`controllers.linalg.damping`)
+and, if it is positive, the law is called again with it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from .base import ControllerError, RobotModel
+from .linalg import damping
+
+__all__ = ["task_law", "DampedLaw"]
+
+_NO_DAMPING = np.zeros(1)
+_NO_DAMPING.setflags(write=False)
+
+
+def task_law(robot: RobotModel, name: str, compiled: bool | None, unsupported: str | None) -> Any | None:
+    """The compiled law ``name`` of ``robot``'s task group, or None for the NumPy path.
+
+    compiled: True (the compiled law or a ControllerError saying why not), False (None), or None
+    (the compiled law when there is one). unsupported: why this configuration has no compiled
+    law (e.g. a subset of the task rows), None when it has one.
+    """
+    if compiled is False:
+        return None
+    from generator.model import Model
+    if unsupported is None and not isinstance(robot, Model):
+        unsupported = f"{type(robot).__name__} is not a model from generator.load"
+    if unsupported is not None:
+        if compiled:
+            raise ControllerError(f"no compiled law for this controller: {unsupported}; pass compiled=None or False")
+        return None
+    return robot.group("task").functions[name]
+
+
+class DampedLaw:
+    """Calls a compiled task law with the damping of :func:`controllers.linalg.damped_gram_inverse`.
+
+    law(*args, lam2) -> (result, frob2); jacobian(q) -> J (6, n) for the eigenvalue when the
+    fast bound fails.
+    """
+
+    def __init__(self, law: Callable[..., Any], jacobian: Callable[[np.ndarray], np.ndarray],
+                 epsilon: float, max_damping: float):
+        self.law, self.jacobian = law, jacobian
+        self.epsilon, self.max_damping = float(epsilon), float(max_damping)
+        self._eps4 = self.epsilon ** 4
+
+    def __call__(self, q: np.ndarray, *args: Any) -> np.ndarray:
+        out, frob2 = self.law(q, *args, _NO_DAMPING)
+        if 1.0 >= self._eps4 * frob2[0]:     # False for nan or inf (a singular J J^T)
+            return out
+        J = np.asarray(self.jacobian(q))
+        lam2 = damping(float(np.linalg.eigvalsh(J @ J.T)[0]), self.epsilon, self.max_damping)
+        if lam2 > 0.0:
+            out, _ = self.law(q, *args, np.array([lam2]))
+        return out

@@ -1,0 +1,147 @@
+"""The task-space control laws of the "task" group, as CasADi expressions (one compiled call a tick).
+
+Two laws of controllers/, each with all six task rows [x y z wx wy wz] and the tip frame:
+
+* resolved acceleration (controllers.resolved_acceleration.ResolvedAcceleration)::
+
+      e = [p_d - p; log(R_d R^T)^vee],  a = xdd_d - Jdot qd + Kv (V_d - J qd) + Kp e
+      qdd = J^T W (a - J z) + z,  z = -null_damping qd + posture_gain (q_rest - q)   (n > 6)
+      qdd = J^T W a                                                                  (n <= 6)
+      tau = M qdd + C qd + G + armature qdd + viscous qd + coulomb sign(J^T W V_d)
+
+* workspace velocity (controllers.workspace_velocity.WorkspaceVelocity, frame "tip")::
+
+      xi = [V(w)^-1 (p_d - p); w],  w = log(R_d R^T)^vee
+      U = V_d + [w_d x (p - p_d); 0] + Kp xi
+      qd_cmd = J^T W (U - J z) + z,  z = posture_gain (q_rest - q)
+
+with W = (J J^T + lam2 I)^-1 by an unrolled Cholesky factorization. The damping lam2 is an input:
+the controller passes 0, and the function also returns ||(J J^T + lam2 I)^-1||_F^2, the bound the
+NumPy path (controllers.linalg.damped_gram_inverse) tests; when it fails the controller computes
+lam2 from the smallest eigenvalue of J J^T and calls again. The SE(3) error follows
+controllers/se3.py branch for branch (series below 1e-6 rad, the axis from the symmetric part
+above pi - 1e-4), with CasADi's if_else (no branch taken leaks a NaN into the result).
+"""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+
+from .casadi_functions import FunctionSpec, cholesky_apply, cholesky_factor, core_expressions, make_spec
+from .description import Chain
+from .functions import dimensions, group
+from . import joint_law
+
+# The thresholds of controllers/se3.py (_SMALL, _NEAR_PI) [rad].
+SMALL = 1e-6
+NEAR_PI = 1e-4
+
+
+def _rotation_log(E: list[list[ca.SX]], sx: ca.SX, sy: ca.SX, sz: ca.SX, cos_theta: ca.SX) -> ca.SX:
+    """log(E)^vee of a rotation E given its antisymmetric part s and cos(theta) (se3.pose_error)."""
+    sin_theta = ca.sqrt(sx * sx + sy * sy + sz * sz)
+    theta = ca.atan2(sin_theta, cos_theta)
+    s = ca.vertcat(sx, sy, sz)
+    small = (1.0 + theta * theta / 6.0) * s
+    middle = (theta / sin_theta) * s
+    # Near pi: (E + E^T)/2 - cos(theta) I = (1 - cos(theta)) a a^T; the column of the largest
+    # diagonal entry (the first on ties, as numpy.argmax), normalised, signed along s.
+    B = [[0.5 * (E[i][j] + E[j][i]) - (cos_theta if i == j else 0.0) for j in range(3)] for i in range(3)]
+    columns = [ca.vertcat(*(B[r][i] for r in range(3))) / ca.sqrt(ca.fmax(B[i][i], 1e-300)) for i in range(3)]
+    pick0 = ca.logic_and(B[0][0] >= B[1][1], B[0][0] >= B[2][2])
+    pick1 = B[1][1] >= B[2][2]
+    column = ca.if_else(pick0, columns[0], ca.if_else(pick1, columns[1], columns[2]))
+    axis = column / ca.sqrt(ca.dot(column, column))
+    axis = ca.if_else(ca.dot(axis, s) < 0.0, -axis, axis)
+    near_pi = theta * axis
+    return ca.if_else(theta < SMALL, small, ca.if_else(theta < math.pi - NEAR_PI, middle, near_pi))
+
+
+def pose_error(g_desired: ca.SX, g: ca.SX) -> ca.SX:
+    """[p_d - p; log(R_d R^T)^vee] (6,) of two 4x4 transforms: controllers.se3.pose_error."""
+    a = [[g_desired[i, j] for j in range(3)] for i in range(3)]
+    b = [[g[i, j] for j in range(3)] for i in range(3)]
+    E = [[a[i][0] * b[j][0] + a[i][1] * b[j][1] + a[i][2] * b[j][2] for j in range(3)] for i in range(3)]
+    trace = E[0][0] + E[1][1] + E[2][2]
+    sx, sy, sz = 0.5 * (E[2][1] - E[1][2]), 0.5 * (E[0][2] - E[2][0]), 0.5 * (E[1][0] - E[0][1])
+    w = _rotation_log(E, sx, sy, sz, 0.5 * (trace - 1.0))
+    return ca.vertcat(g_desired[0, 3] - g[0, 3], g_desired[1, 3] - g[1, 3], g_desired[2, 3] - g[2, 3], w)
+
+
+def v_inverse_times(w: ca.SX, p: ca.SX) -> ca.SX:
+    """V(w)^-1 p = p - 1/2 w x p + c w x (w x p): controllers.se3._v_inverse_times."""
+    theta = ca.sqrt(ca.dot(w, w))
+    half = 0.5 * theta
+    c = ca.if_else(theta < SMALL, 1.0 / 12.0 + theta * theta / 720.0,
+                   (1.0 - half * ca.cos(half) / ca.sin(half)) / (theta * theta))
+    a = ca.cross(w, p)
+    return p - 0.5 * a + c * ca.cross(w, a)
+
+
+def error_twist(g: ca.SX, g_desired: ca.SX) -> ca.SX:
+    """blockdiag(R, R) log(g^-1 g_d)^vee as a [v; w] twist at the tip: controllers.se3.error_twist."""
+    e = pose_error(g_desired, g)
+    return ca.vertcat(v_inverse_times(e[3:], e[:3]), e[3:])
+
+
+def damped_gram_inverse(J: ca.SX, lam2: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(W = (J J^T + lam2 I)^-1, ||W||_F^2) by an unrolled Cholesky factorization."""
+    m = J.shape[0]
+    A = ca.mtimes(J, J.T) + lam2 * ca.SX.eye(m)
+    W = cholesky_apply(cholesky_factor(A), ca.SX.eye(m))
+    return W, ca.sumsqr(W)
+
+
+def _matrix(v: ca.SX, start: int, rows: int) -> ca.SX:
+    """The (rows, rows) matrix stored row-major in v[start:start + rows^2]."""
+    return ca.reshape(v[start:start + rows * rows], rows, rows).T
+
+
+def task_specs(chain: Chain, prefix: str) -> dict[str, FunctionSpec]:
+    """FunctionSpecs of the "task" group (functions.TASK_FUNCTIONS)."""
+    from .derive import dynamics, kinematics
+    core = core_expressions(dynamics(kinematics(chain)))
+    n = chain.n
+    q, qd = core.symbols["q"], core.symbols["qd"]
+    (M,), (bias,), (J,), (Jdot,), (T,) = (core.outputs[k] for k in ("M", "bias", "J", "Jdot", "fk"))
+    joints = chain.joints
+    armature, viscous, coulomb = (ca.DM([getattr(j, k) for j in joints]) for k in ("armature", "viscous", "coulomb"))
+    sym = {name: ca.SX.sym(name, size) for name, size in (("pose", 16), ("twist", 6), ("accel", 6),
+                                                         ("ra_gains", 74 + n), ("wv_gains", 37 + n),
+                                                         ("lam2", 1))}
+    pose = _matrix(sym["pose"], 0, 4)
+    twist, lam2 = sym["twist"], sym["lam2"][0]
+    W, frob2 = damped_gram_inverse(J, lam2)
+
+    # resolved acceleration
+    k = sym["ra_gains"]
+    Kp, Kv = _matrix(k, 0, 6), _matrix(k, 36, 6)
+    null_damping, posture_gain, q_rest = k[72], k[73], k[74:]
+    e = pose_error(pose, T)
+    a = sym["accel"] - ca.mtimes(Jdot, qd)
+    a = a + (ca.mtimes(Kv, twist - ca.mtimes(J, qd)) + ca.mtimes(Kp, e))
+    if n > 6:
+        z = -null_damping * qd + posture_gain * (q_rest - q)
+        qdd = ca.mtimes(J.T, ca.mtimes(W, a - ca.mtimes(J, z))) + z
+    else:
+        qdd = ca.mtimes(J.T, ca.mtimes(W, a))
+    direction = ca.mtimes(J.T, ca.mtimes(W, twist))
+    tau = (ca.mtimes(M, qdd) + bias) + joint_law.joint_torque(qdd, qd, armature, viscous, coulomb, ca.sign, direction)
+
+    # workspace velocity (frame "tip")
+    k = sym["wv_gains"]
+    Kp, posture_gain, q_rest = _matrix(k, 0, 6), k[36], k[37:]
+    xi = error_twist(T, pose)
+    w_d = twist[3:]
+    r = T[:3, 3] - pose[:3, 3]
+    U = twist + ca.vertcat(ca.cross(w_d, r), ca.SX.zeros(3)) + ca.mtimes(Kp, xi)
+    z = posture_gain * (q_rest - q)
+    qd_cmd = ca.mtimes(J.T, ca.mtimes(W, U - ca.mtimes(J, z))) + z
+
+    outputs = {"resolved_acceleration": (tau, frob2), "workspace_velocity": (qd_cmd, frob2)}
+    symbols = {"q": q, "qd": qd, **sym}
+    return {d.name: make_spec(prefix, dimensions(n), d, [symbols[a.name] for a in d.inputs],
+                              tuple(ca.cse(ca.densify(y)) for y in outputs[d.name]))
+            for d in group("task")}
