@@ -1,10 +1,13 @@
-"""Controller and simulator benchmark (issue 3): one control tick and 10 s of closed loop.
+"""Controller and simulator benchmark (issues 3 and 11): one control tick and 10 s of closed loop.
 
 For each controller on a 7-joint arm (default sawyer): the median time of one
 ``controller.command(q, qd, reference)`` call from Python at states along a circle, and the
 wall time of simulating 10 s at 1 kHz (RK4, one substep) on the generated forward dynamics
-(velocity controllers behind the inner velocity loop of the velocity-controlled arm).
-Targets of issue 3: a tick at most about 20 us; 10 s at 1 kHz in at most a few seconds.
+(velocity controllers behind the inner velocity loop of the velocity-controlled arm). For the
+task-space controllers, whose tick is one call of the model's compiled "task" group, the same
+tick on the NumPy path (``numpy_command``) is timed beside it.
+Targets: issue 11 (6), every tick at most 10 us on a 7-joint arm; issue 3, 10 s at 1 kHz in at
+most a few seconds. Ticks are medians over 15 runs of 200 states; on a shared machine they vary.
 
     python bench/controllers.py [ROBOT]
 """
@@ -29,13 +32,16 @@ from controllers.experiments import (CONTROLLERS, home_configuration, make_contr
 from controllers.simulation import PlantOptions  # noqa: E402
 
 
-def tick_us(ctrl, states, refs, repeats: int = 15) -> float:
-    """Median over ``repeats`` runs of the mean time per command() over all states [us]."""
+TICK_TARGET_US = 10.0   # issue 11, target 6
+
+
+def tick_us(command, states, refs, repeats: int = 15) -> float:
+    """Median over ``repeats`` runs of the mean time per command(q, qd, ref) over all states [us]."""
     runs = []
     for _ in range(repeats):
         t = time.perf_counter()
         for (q, qd), ref in zip(states, refs):
-            ctrl.command(q, qd, ref)
+            command(q, qd, ref)
         runs.append((time.perf_counter() - t) / len(states) * 1e6)
     return statistics.median(runs)
 
@@ -53,18 +59,24 @@ def main(argv: list[str] | None = None) -> int:
                rng.normal(0, 1e-2, robot.n)) for r in refs]
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
           f"Python {platform.python_version()}, numpy {np.__version__}; robot {name} ({robot.n} joints)")
-    print(f"{'controller':<28} {'tick [us]':>9} {'10 s at 1 kHz [s]':>18} {'rms error [mm]':>15}")
+    print(f"{'controller':<28} {'tick [us]':>9} {'NumPy path [us]':>16} {'10 s at 1 kHz [s]':>18} "
+          f"{'rms error [mm]':>15}")
     worst = 0.0
     for cname in CONTROLLERS:
         ctrl = make_controller(cname, robot, q0)
-        us = tick_us(ctrl, states, refs)
+        us = tick_us(ctrl.command, states, refs)
         worst = max(worst, us)
+        numpy_us = (f"{tick_us(ctrl.numpy_command, states, refs):16.1f}" if getattr(ctrl, "compiled", False)
+                    else f"{'-':>16}")
         t = time.perf_counter()
         run = run_tracking(robot, cname, "circle", PlantOptions(rate=1000.0), q0=q0, reference=reference)
         wall = time.perf_counter() - t
-        print(f"{cname:<28} {us:9.1f} {wall:18.2f} {run.metrics['rms_position_error'] * 1e3:15.4f}")
-    print(f"targets: tick about 20 us or less (worst here {worst:.1f} us); 10 s at 1 kHz in a few seconds "
-          f"(the circle run is {reference.duration + 1.0:.0f} s of simulated time)")
+        print(f"{cname:<28} {us:9.1f} {numpy_us} {wall:18.2f} {run.metrics['rms_position_error'] * 1e3:15.4f}")
+    verdict = "met" if worst <= TICK_TARGET_US else "NOT met"
+    print(f"target (issue 11): every tick at most {TICK_TARGET_US:.0f} us on a 7-joint arm: worst here "
+          f"{worst:.1f} us, {verdict}; 10 s at 1 kHz in a few seconds (the circle run is "
+          f"{reference.duration + 1.0:.0f} s of simulated time)")
+    print("ticks are medians; the machine may be shared (other processes change them)")
     return 0
 
 

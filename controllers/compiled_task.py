@@ -23,7 +23,7 @@ import numpy as np
 from .base import ControllerError, RobotModel
 from .linalg import damping
 
-__all__ = ["task_law", "DampedLaw"]
+__all__ = ["task_law", "DampedLaw", "flat_pose"]
 
 _NO_DAMPING = np.zeros(1)
 _NO_DAMPING.setflags(write=False)
@@ -46,6 +46,16 @@ def task_law(robot: RobotModel, name: str, compiled: bool | None, unsupported: s
             raise ControllerError(f"no compiled law for this controller: {unsupported}; pass compiled=None or False")
         return None
     return robot.group("task").functions[name]
+
+
+def flat_pose(pose: Any) -> np.ndarray:
+    """A desired 4x4 tip pose as the (16,) row-major input of the compiled laws (a view when it can)."""
+    if getattr(pose, "shape", None) == (4, 4):
+        return pose.reshape(16)
+    a = np.asarray(pose, dtype=float)
+    if a.shape != (4, 4):
+        raise ControllerError(f"reference pose: expected a 4x4 transform, got shape {a.shape}")
+    return a.reshape(16)
 
 
 class DampedLaw:

@@ -8,7 +8,7 @@ import numpy as np
 
 from .base import (Controller, ControllerError, JointTerms, Reference, RobotModel, compact_gain, default_task_rows,
                    gain_matrix, gain_times, model_evaluator)
-from .compiled_task import DampedLaw, task_law
+from .compiled_task import DampedLaw, flat_pose, task_law
 from .linalg import damped_gram_inverse
 from .se3 import pose_error
 
@@ -91,9 +91,15 @@ class ResolvedAcceleration(Controller):
         return self._law is not None
 
     def command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:
+        if self._law is None:
+            return self.numpy_command(q, qd, ref)
         d = self._task(ref)
-        if self._law is not None:
-            return self._law(q, qd, d.pose.reshape(16), d.twist, d.accel, self._gains)
+        return self._law(q, qd, flat_pose(d.pose), d.twist, d.accel, self._gains)
+
+    def numpy_command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:
+        """The same law on the NumPy path (the model's fused terms, controllers.se3 and
+        controllers.linalg), whether or not the compiled law is used."""
+        d = self._task(ref)
         M, C, G, J, Jd, g = self._terms(q, qd)
         e = pose_error(d.pose, g)
         a = d.accel - Jd @ qd

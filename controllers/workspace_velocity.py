@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .base import Controller, ControllerError, Reference, RobotModel, compact_gain, default_task_rows, gain_matrix, gain_times, model_evaluator
-from .compiled_task import DampedLaw, task_law
+from .compiled_task import DampedLaw, flat_pose, task_law
 from .linalg import damped_gram_inverse
 from .se3 import adjoint, body_to_tip_world, error_twist, se3_inverse, se3_log, spatial_to_tip_world
 
@@ -105,9 +105,15 @@ class WorkspaceVelocity(Controller):
         return error_twist(g, g_desired)
 
     def command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:
+        if self._law is None:
+            return self.numpy_command(q, qd, ref)
         d = self._task(ref)
-        if self._law is not None:
-            return self._law(q, d.pose.reshape(16), d.twist, self._gains)
+        return self._law(q, flat_pose(d.pose), d.twist, self._gains)
+
+    def numpy_command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:
+        """The same law on the NumPy path (the model's fused terms, controllers.se3 and
+        controllers.linalg), whether or not the compiled law is used."""
+        d = self._task(ref)
         J, g = self._terms(q, qd)
         xi = self.error_twist(g, d.pose)
         # Desired twist, moved from the desired tip origin to the current one.
