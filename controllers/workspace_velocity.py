@@ -41,7 +41,7 @@ class WorkspaceVelocity(Controller):
     (Kp xi^b in tip axes). The feed-forward twist is the same rigid motion in every frame.
     "spatial" and "body" need all six rows. Output: joint velocities [rad/s].
 
-    compiled: with all six rows and frame "tip" on a model from ``generator.load``, a tick is
+    compiled: with all six rows on a model from ``generator.load``, a tick is
     one call of the model's compiled law (:mod:`controllers.compiled_task`); None (default) uses
     it when available, False always takes the NumPy path, True requires it.
     """
@@ -78,12 +78,11 @@ class WorkspaceVelocity(Controller):
         self._all_rows = self.rows == (0, 1, 2, 3, 4, 5)
         self._orientation = any(r >= 3 for r in self.rows)
         self._terms = model_evaluator(robot, ("J", "fk"))
-        unsupported = (None if self._all_rows and frame == "tip" else
-                       f"rows {self.rows} are not all six" if not self._all_rows else f"frame {frame!r} is not 'tip'")
-        law = task_law(robot, "workspace_velocity", compiled, unsupported)
+        law = task_law(robot, "workspace_velocity", compiled,
+                       None if self._all_rows else f"rows {self.rows} are not all six")
         self._law = None if law is None else DampedLaw(law, robot.J, self.epsilon, self.max_damping)
         q_rest = np.zeros(self.n) if self.q_rest is None else self.q_rest
-        self._gains = np.concatenate([self.Kp.ravel(), [self.posture_gain], q_rest])
+        self._gains = np.concatenate([self.Kp.ravel(), [self.posture_gain, FRAMES.index(frame)], q_rest])
         self._gains.setflags(write=False)
 
     @property

@@ -469,8 +469,8 @@ class Model:
 
     @property
     def workspace_velocity(self) -> Any:
-        """(q, pose (16,), twist (6,), wv_gains (37 + n,), lam2 (1,)) -> (qd_cmd, frob2): the
-        workspace velocity law of controllers.WorkspaceVelocity (frame "tip", all six rows), compiled."""
+        """(q, pose (16,), twist (6,), wv_gains (38 + n,), lam2 (1,)) -> (qd_cmd, frob2): the
+        workspace velocity law of controllers.WorkspaceVelocity (all six rows), compiled."""
         return self._function("task", "workspace_velocity")
 
     # -- other forms -----------------------------------------------------------------------------

@@ -9,10 +9,12 @@ Two laws of controllers/, each with all six task rows [x y z wx wy wz] and the t
       qdd = J^T W a                                                                  (n <= 6)
       tau = M qdd + C qd + G + armature qdd + viscous qd + coulomb sign(J^T W V_d)
 
-* workspace velocity (controllers.workspace_velocity.WorkspaceVelocity, frame "tip")::
+* workspace velocity (controllers.workspace_velocity.WorkspaceVelocity, all three frames)::
 
-      xi = [V(w)^-1 (p_d - p); w],  w = log(R_d R^T)^vee
-      U = V_d + [w_d x (p - p_d); 0] + Kp xi
+      xi = [V(w)^-1 (p_d - p); w],  w = log(R_d R^T)^vee,  xi^b = log(g^-1 g_d)^vee
+      U = V_d + [w_d x (p - p_d); 0] + (Kp xi                          frame "tip"
+                                        | blockdiag(R, R) Kp xi^b       frame "body"
+                                        | [y_v + y_w x p; y_w], y = Kp Ad_g xi^b   frame "spatial")
       qd_cmd = J^T W (U - J z) + z,  z = posture_gain (q_rest - q)
 
 with W = (J J^T + lam2 I)^-1 by an unrolled Cholesky factorization. The damping lam2 is an input:
@@ -70,6 +72,21 @@ def pose_error(g_desired: ca.SX, g: ca.SX) -> ca.SX:
     return ca.vertcat(g_desired[0, 3] - g[0, 3], g_desired[1, 3] - g[1, 3], g_desired[2, 3] - g[2, 3], w)
 
 
+def so3_log(E: list[list[ca.SX]]) -> ca.SX:
+    """log(E)^vee of a 3x3 rotation given by its entries: controllers.se3.so3_log."""
+    sx, sy, sz = 0.5 * (E[2][1] - E[1][2]), 0.5 * (E[0][2] - E[2][0]), 0.5 * (E[1][0] - E[0][1])
+    return _rotation_log(E, sx, sy, sz, 0.5 * (E[0][0] + E[1][1] + E[2][2] - 1.0))
+
+
+def body_error_twist(g: ca.SX, g_desired: ca.SX) -> ca.SX:
+    """xi^b = log(g^-1 g_d)^vee (tip axes): controllers.se3.se3_log(se3_inverse(g) @ g_d)."""
+    R, Rd = g[:3, :3], g_desired[:3, :3]
+    Re = ca.mtimes(R.T, Rd)
+    w = so3_log([[Re[i, j] for j in range(3)] for i in range(3)])
+    p = ca.mtimes(R.T, g_desired[:3, 3]) - ca.mtimes(R.T, g[:3, 3])
+    return ca.vertcat(v_inverse_times(w, p), w)
+
+
 def v_inverse_times(w: ca.SX, p: ca.SX) -> ca.SX:
     """V(w)^-1 p = p - 1/2 w x p + c w x (w x p): controllers.se3._v_inverse_times."""
     theta = ca.sqrt(ca.dot(w, w))
@@ -109,7 +126,7 @@ def task_specs(chain: Chain, prefix: str) -> dict[str, FunctionSpec]:
     joints = chain.joints
     armature, viscous, coulomb = (ca.DM([getattr(j, k) for j in joints]) for k in ("armature", "viscous", "coulomb"))
     sym = {name: ca.SX.sym(name, size) for name, size in (("pose", 16), ("twist", 6), ("accel", 6),
-                                                         ("ra_gains", 74 + n), ("wv_gains", 37 + n),
+                                                         ("ra_gains", 74 + n), ("wv_gains", 38 + n),
                                                          ("lam2", 1))}
     pose = _matrix(sym["pose"], 0, 4)
     twist, lam2 = sym["twist"], sym["lam2"][0]
@@ -130,13 +147,21 @@ def task_specs(chain: Chain, prefix: str) -> dict[str, FunctionSpec]:
     direction = ca.mtimes(J.T, ca.mtimes(W, twist))
     tau = (ca.mtimes(M, qdd) + bias) + joint_law.joint_torque(qdd, qd, armature, viscous, coulomb, ca.sign, direction)
 
-    # workspace velocity (frame "tip")
+    # workspace velocity: the feedback in the frame of code k[37] (0 tip, 1 spatial, 2 body)
     k = sym["wv_gains"]
-    Kp, posture_gain, q_rest = _matrix(k, 0, 6), k[36], k[37:]
-    xi = error_twist(T, pose)
+    Kp, posture_gain, frame, q_rest = _matrix(k, 0, 6), k[36], k[37], k[38:]
     w_d = twist[3:]
     r = T[:3, 3] - pose[:3, 3]
-    U = twist + ca.vertcat(ca.cross(w_d, r), ca.SX.zeros(3)) + ca.mtimes(Kp, xi)
+    U = twist + ca.vertcat(ca.cross(w_d, r), ca.SX.zeros(3))
+    R, p = T[:3, :3], T[:3, 3]
+    tip = ca.mtimes(Kp, error_twist(T, pose))
+    xi_b = body_error_twist(T, pose)
+    body = ca.mtimes(ca.diagcat(R, R), ca.mtimes(Kp, xi_b))                  # se3.body_to_tip_world
+    hat_p = ca.skew(p)
+    adjoint = ca.vertcat(ca.horzcat(R, ca.mtimes(hat_p, R)), ca.horzcat(ca.SX.zeros(3, 3), R))
+    y = ca.mtimes(Kp, ca.mtimes(adjoint, xi_b))
+    spatial = y + ca.vertcat(ca.cross(y[3:], p), ca.SX.zeros(3))              # se3.spatial_to_tip_world
+    U = U + ca.if_else(frame < 0.5, tip, ca.if_else(frame < 1.5, spatial, body))
     z = posture_gain * (q_rest - q)
     qd_cmd = ca.mtimes(J.T, ca.mtimes(W, U - ca.mtimes(J, z))) + z
 

@@ -21,7 +21,7 @@ from controllers import Reference, ResolvedAcceleration, WorkspaceVelocity
 from controllers.base import ControllerError
 from controllers.compiled_task import DampedLaw
 from controllers.linalg import damping
-from controllers.se3 import error_twist, pose_error, so3_exp
+from controllers.se3 import error_twist, pose_error, se3_inverse, se3_log, so3_exp
 from controllers.trajectories import TaskSample
 from generator import task_space
 
@@ -75,7 +75,8 @@ def _pairs(robot, rng: np.random.Generator, kind: int) -> list[tuple[object, obj
                dict(null_damping=0.0, posture_gain=0.0, epsilon=0.1, max_damping=0.2)]
     pairs = [(ResolvedAcceleration(robot, Kp=Kp, Kv=Kv, **o), ResolvedAcceleration(robot, Kp=Kp, Kv=Kv, compiled=False, **o))
              for o in options]
-    for o in (dict(), dict(posture_gain=2.0, q_rest=q_rest), dict(epsilon=0.1, max_damping=0.2)):
+    for o in (dict(), dict(posture_gain=2.0, q_rest=q_rest), dict(epsilon=0.1, max_damping=0.2),
+              dict(frame="spatial"), dict(frame="body", posture_gain=2.0, q_rest=q_rest)):
         pairs.append((WorkspaceVelocity(robot, Kp=Kp, **o), WorkspaceVelocity(robot, Kp=Kp, compiled=False, **o)))
     for fast, slow in pairs:
         assert fast.compiled and not slow.compiled
@@ -139,17 +140,18 @@ def test_compiled_laws_agree_near_and_at_singular_configurations(sawyer, monkeyp
     assert damped and max(damped) <= 0.2 ** 2 and any(abs(x - damping(0.0, 0.05, 0.05)) < 1e-12 for x in damped)
 
 
-def _se3_functions() -> tuple[ca.Function, ca.Function]:
+def _se3_functions() -> tuple[ca.Function, ca.Function, ca.Function]:
     g, gd = ca.SX.sym("g", 16), ca.SX.sym("gd", 16)
     G, GD = ca.reshape(g, 4, 4).T, ca.reshape(gd, 4, 4).T
     return (ca.Function("pose_error", [gd, g], [task_space.pose_error(GD, G)]),
-            ca.Function("error_twist", [g, gd], [task_space.error_twist(G, GD)]))
+            ca.Function("error_twist", [g, gd], [task_space.error_twist(G, GD)]),
+            ca.Function("body_error_twist", [g, gd], [task_space.body_error_twist(G, GD)]))
 
 
 def test_se3_error_expressions_match_se3_near_angle_0_and_pi():
-    """generator/task_space.py's pose error and error twist against controllers/se3.py, and the
+    """generator/task_space.py's pose error and error twists against controllers/se3.py, and the
     rotation part against its definition: exp(w) = R_d R^T with |w| the angle."""
-    f_pose, f_twist = _se3_functions()
+    f_pose, f_twist, f_body = _se3_functions()
     rng = np.random.default_rng(13)
     for angle in ANGLES + (math.pi,):
         for _ in range(6):
@@ -160,7 +162,8 @@ def test_se3_error_expressions_match_se3_near_angle_0_and_pi():
             gd[:3, :3], gd[:3, 3] = so3_exp(angle * _axis(rng)) @ R, rng.normal(0.0, 0.5, 3)
             e = np.array(f_pose(gd.ravel(), g.ravel())).ravel()
             xi = np.array(f_twist(g.ravel(), gd.ravel())).ravel()
-            assert np.all(np.isfinite(e)) and np.all(np.isfinite(xi)), angle
+            xi_b = np.array(f_body(g.ravel(), gd.ravel())).ravel()
+            assert np.all(np.isfinite(e)) and np.all(np.isfinite(xi)) and np.all(np.isfinite(xi_b)), angle
             # below pi - 1e-4 the rotation vector is theta / sin(theta) * s on both sides: error ~ eps / sin(theta)
             exact = 1e-13 if not math.pi / 2 < angle < math.pi - 1e-4 else max(1e-13, 1e-15 / math.sin(angle))
             np.testing.assert_allclose(so3_exp(e[3:]), gd[:3, :3] @ R.T, rtol=0, atol=exact, err_msg=f"angle {angle}")
@@ -170,11 +173,12 @@ def test_se3_error_expressions_match_se3_near_angle_0_and_pi():
             # the same arithmetic in the same order (evaluated here without fused multiply-adds)
             np.testing.assert_allclose(e, pose_error(gd, g), rtol=0, atol=2e-15, err_msg=f"angle {angle}")
             np.testing.assert_allclose(xi, error_twist(g, gd), rtol=0, atol=2e-15, err_msg=f"angle {angle}")
+            # R^T R_d: a matrix product here and in NumPy, in different summation orders
+            np.testing.assert_allclose(xi_b, se3_log(se3_inverse(g) @ gd), rtol=0, atol=exact, err_msg=f"angle {angle}")
 
 
 def test_configurations_without_a_compiled_law_take_the_numpy_path(sawyer, planar2):
     assert not ResolvedAcceleration(sawyer, Kp=1.0, Kv=1.0, rows=(0, 1, 2)).compiled
-    assert not WorkspaceVelocity(sawyer, Kp=1.0, frame="body").compiled
     assert not WorkspaceVelocity(sawyer, Kp=1.0, rows=(0, 1, 2, 5)).compiled
     assert not ResolvedAcceleration(planar2, Kp=1.0, Kv=1.0).compiled      # rows (0, 1)
 
@@ -189,8 +193,6 @@ def test_configurations_without_a_compiled_law_take_the_numpy_path(sawyer, plana
         ResolvedAcceleration(Wrapped(sawyer), Kp=1.0, Kv=1.0, compiled=True)
     with pytest.raises(ControllerError, match=r"rows \(0, 1, 2\) are not all six"):
         ResolvedAcceleration(sawyer, Kp=1.0, Kv=1.0, rows=(0, 1, 2), compiled=True)
-    with pytest.raises(ControllerError, match="frame 'spatial' is not 'tip'"):
-        WorkspaceVelocity(sawyer, Kp=1.0, frame="spatial", compiled=True)
     assert ResolvedAcceleration(sawyer, Kp=1.0, Kv=1.0, compiled=True).compiled
 
 
@@ -201,7 +203,7 @@ def test_task_group_numpy_and_casadi_forms_agree_with_the_compiled_law(sawyer):
     npm = group.numpy_module()
     rng = np.random.default_rng(14)
     gains_ra = np.concatenate([np.eye(6).ravel() * 100.0, np.eye(6).ravel() * 20.0, [10.0, 25.0], np.zeros(7)])
-    gains_wv = np.concatenate([np.eye(6).ravel() * 10.0, [1.0], np.zeros(7)])
+    gains_wv = np.concatenate([np.eye(6).ravel() * 10.0, [1.0, 1.0], np.zeros(7)])      # frame "spatial"
     f_ra = sawyer.casadi("resolved_acceleration")
     for angle in (0.0, 1e-9, 1.0, math.pi - 1e-6):
         q, qd = rng.uniform(-2, 2, 7), rng.normal(0, 1, 7)
