@@ -2,9 +2,10 @@
 
 ``generator.load`` models carry the laws of :class:`~controllers.ResolvedAcceleration` and
 :class:`~controllers.WorkspaceVelocity` as compiled functions (generator/task_space.py; the
-group is generated on first use, a few seconds, then kept with the build). They cover all six
-task rows (and the "tip" frame); any other configuration, or a model that is not a generated
-build, runs the NumPy path of the controller. Both paths compute the same law.
+group is generated on first use, a few seconds, then kept with the build). They cover every
+option of the two controllers (task rows, error frames, null-space terms; the rows as a 0/1 mask
+and the gains embedded in 6x6 matrices); a model that is not a generated build runs the NumPy
+path of the controller. Both paths compute the same law.
 
 Damping: the compiled law takes lam2 and returns f = ||(J J^T + lam2 I)^-1||_F^2. A tick calls
 it with lam2 = 0; when epsilon^4 f <= 1 the smallest singular value of J is at least epsilon,
@@ -23,25 +24,23 @@ import numpy as np
 from .base import ControllerError, RobotModel
 from .linalg import damping
 
-__all__ = ["task_law", "DampedLaw", "flat_pose"]
+__all__ = ["task_law", "DampedLaw", "flat_pose", "embedded_gain", "row_mask"]
 
 _NO_DAMPING = np.zeros(1)
 _NO_DAMPING.setflags(write=False)
 
 
-def task_law(robot: RobotModel, name: str, compiled: bool | None, unsupported: str | None) -> Any | None:
+def task_law(robot: RobotModel, name: str, compiled: bool | None) -> Any | None:
     """The compiled law ``name`` of ``robot``'s task group, or None for the NumPy path.
 
     compiled: True (the compiled law or a ControllerError saying why not), False (None), or None
-    (the compiled law when there is one). unsupported: why this configuration has no compiled
-    law (e.g. a subset of the task rows), None when it has one.
+    (the compiled law when there is one: ``robot`` is a model from generator.load).
     """
     if compiled is False:
         return None
     from generator.model import Model
-    if unsupported is None and not isinstance(robot, Model):
+    if not isinstance(robot, Model):
         unsupported = f"{type(robot).__name__} is not a model from generator.load"
-    if unsupported is not None:
         if compiled:
             raise ControllerError(f"no compiled law for this controller: {unsupported}; pass compiled=None or False")
         return None
@@ -58,16 +57,31 @@ def flat_pose(pose: Any) -> np.ndarray:
     return a.reshape(16)
 
 
+def embedded_gain(K: np.ndarray, rows: tuple[int, ...]) -> np.ndarray:
+    """A gain on the task rows (m, m) as the row-major (36,) 6x6 matrix with zeros outside them."""
+    out = np.zeros((6, 6))
+    out[np.ix_(rows, rows)] = K
+    return out.ravel()
+
+
+def row_mask(rows: tuple[int, ...]) -> np.ndarray:
+    """(6,) with 1 on the task rows, 0 elsewhere."""
+    mask = np.zeros(6)
+    mask[list(rows)] = 1.0
+    return mask
+
+
 class DampedLaw:
     """Calls a compiled task law with the damping of :func:`controllers.linalg.damped_gram_inverse`.
 
-    law(*args, lam2) -> (result, frob2); jacobian(q) -> J (6, n) for the eigenvalue when the
-    fast bound fails.
+    law(*args, lam2) -> (result, frob2); jacobian(q) -> J (6, n), of which the task ``rows``
+    give the eigenvalue when the fast bound fails.
     """
 
     def __init__(self, law: Callable[..., Any], jacobian: Callable[[np.ndarray], np.ndarray],
-                 epsilon: float, max_damping: float):
+                 rows: tuple[int, ...], epsilon: float, max_damping: float):
         self.law, self.jacobian = law, jacobian
+        self.rows = None if rows == (0, 1, 2, 3, 4, 5) else np.array(rows)
         self.epsilon, self.max_damping = float(epsilon), float(max_damping)
         self._eps4 = self.epsilon ** 4
 
@@ -76,6 +90,8 @@ class DampedLaw:
         if 1.0 >= self._eps4 * frob2[0]:     # False for nan or inf (a singular J J^T)
             return out
         J = np.asarray(self.jacobian(q))
+        if self.rows is not None:
+            J = J[self.rows]
         lam2 = damping(float(np.linalg.eigvalsh(J @ J.T)[0]), self.epsilon, self.max_damping)
         if lam2 > 0.0:
             out, _ = self.law(q, *args, np.array([lam2]))

@@ -8,7 +8,7 @@ import numpy as np
 
 from .base import (Controller, ControllerError, JointTerms, Reference, RobotModel, compact_gain, default_task_rows,
                    gain_matrix, gain_times, model_evaluator)
-from .compiled_task import DampedLaw, flat_pose, task_law
+from .compiled_task import DampedLaw, embedded_gain, flat_pose, row_mask, task_law
 from .linalg import damped_gram_inverse
 from .se3 import pose_error
 
@@ -39,9 +39,9 @@ class ResolvedAcceleration(Controller):
     Kp [1/s^2], Kv [1/s]: scalar, vector of len(rows) or square symmetric positive definite.
     Output: joint torques [N m].
 
-    compiled: with all six rows on a model from ``generator.load``, a tick is one call of the
-    model's compiled law (:mod:`controllers.compiled_task`, the same arithmetic up to rounding);
-    None (default) uses it when available, False always takes the NumPy path, True requires it.
+    compiled: on a model from ``generator.load``, a tick is one call of the model's compiled law
+    (:mod:`controllers.compiled_task`, the same arithmetic up to rounding); None (default) uses it
+    when available, False always takes the NumPy path, True requires it.
     """
 
     output = "torque"
@@ -77,12 +77,12 @@ class ResolvedAcceleration(Controller):
         self._terms = model_evaluator(robot, ("M", "C", "G", "J", "Jdot", "fk"))
         joint_terms = JointTerms(robot)
         self._joint_terms = joint_terms if joint_terms.active else None
-        law = task_law(robot, "resolved_acceleration", compiled,
-                       None if self._all_rows else f"rows {self.rows} are not all six")
-        self._law = None if law is None else DampedLaw(law, robot.J, self.epsilon, self.max_damping)
+        law = task_law(robot, "resolved_acceleration", compiled)
+        self._law = None if law is None else DampedLaw(law, robot.J, self.rows, self.epsilon, self.max_damping)
         q_rest = np.zeros(self.n) if self.q_rest is None else self.q_rest
-        self._gains = np.concatenate([self.Kp.ravel(), self.Kv.ravel(), [self.null_damping, self.posture_gain],
-                                      q_rest])
+        self._gains = np.concatenate([embedded_gain(self.Kp, self.rows), embedded_gain(self.Kv, self.rows),
+                                      [self.null_damping, self.posture_gain, float(self._redundant)],
+                                      row_mask(self.rows), q_rest])
         self._gains.setflags(write=False)
 
     @property

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .base import Controller, ControllerError, Reference, RobotModel, compact_gain, default_task_rows, gain_matrix, gain_times, model_evaluator
-from .compiled_task import DampedLaw, flat_pose, task_law
+from .compiled_task import DampedLaw, embedded_gain, flat_pose, row_mask, task_law
 from .linalg import damped_gram_inverse
 from .se3 import adjoint, body_to_tip_world, error_twist, se3_inverse, se3_log, spatial_to_tip_world
 
@@ -41,9 +41,9 @@ class WorkspaceVelocity(Controller):
     (Kp xi^b in tip axes). The feed-forward twist is the same rigid motion in every frame.
     "spatial" and "body" need all six rows. Output: joint velocities [rad/s].
 
-    compiled: with all six rows on a model from ``generator.load``, a tick is
-    one call of the model's compiled law (:mod:`controllers.compiled_task`); None (default) uses
-    it when available, False always takes the NumPy path, True requires it.
+    compiled: on a model from ``generator.load``, a tick is one call of the model's compiled law
+    (:mod:`controllers.compiled_task`); None (default) uses it when available, False always takes
+    the NumPy path, True requires it.
     """
 
     output = "velocity"
@@ -78,11 +78,12 @@ class WorkspaceVelocity(Controller):
         self._all_rows = self.rows == (0, 1, 2, 3, 4, 5)
         self._orientation = any(r >= 3 for r in self.rows)
         self._terms = model_evaluator(robot, ("J", "fk"))
-        law = task_law(robot, "workspace_velocity", compiled,
-                       None if self._all_rows else f"rows {self.rows} are not all six")
-        self._law = None if law is None else DampedLaw(law, robot.J, self.epsilon, self.max_damping)
+        law = task_law(robot, "workspace_velocity", compiled)
+        self._law = None if law is None else DampedLaw(law, robot.J, self.rows, self.epsilon, self.max_damping)
         q_rest = np.zeros(self.n) if self.q_rest is None else self.q_rest
-        self._gains = np.concatenate([self.Kp.ravel(), [self.posture_gain, FRAMES.index(frame)], q_rest])
+        self._gains = np.concatenate([embedded_gain(self.Kp, self.rows),
+                                      [self.posture_gain, FRAMES.index(frame), float(self._orientation)],
+                                      row_mask(self.rows), q_rest])
         self._gains.setflags(write=False)
 
     @property

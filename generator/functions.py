@@ -9,7 +9,7 @@ controllers (``ALL_FIELDS``, the order of the fused ``all`` output). Imports not
 Shapes: an int, or a named dimension: "n" the joint count, "p" the 10 n standard inertial
 parameters, "pf" the 13 n parameters with the joint ones (armature, viscous, Coulomb per joint),
 "b" the number of base parameters, "ra" and "wv" the gain vectors of the task group's laws
-(74 + n and 38 + n: see generator/task_space.py). An output of one dimension is a vector,
+(81 + n and 45 + n: see generator/task_space.py). An output of one dimension is a vector,
 returned with shape
 (rows,); two dimensions give a matrix, returned (rows, cols) in C order from Python and stored
 column-major in C.
@@ -32,7 +32,7 @@ GROUPS = ("core", "parameters", "derivatives", "task")
 
 def dimensions(n: int, base: int = 0) -> dict[str, int]:
     """The named dimensions of a robot of n joints (base: its number of base parameters)."""
-    return {"n": n, "2n": 2 * n, "p": 10 * n, "pf": 13 * n, "b": base, "ra": 74 + n, "wv": 38 + n}
+    return {"n": n, "2n": 2 * n, "p": 10 * n, "pf": 13 * n, "b": base, "ra": 81 + n, "wv": 45 + n}
 
 
 @dataclass(frozen=True)
@@ -171,12 +171,12 @@ TASK_FUNCTIONS: tuple[FunctionDef, ...] = (
                 (_q, _qd, _pose, _twist, Argument("accel", (6,), "m/s^2, rad/s^2"),
                  Argument("ra_gains", ("ra",), "1/s^2, 1/s"), _lam2),
                 (_tau, _frob2),
-                "the resolved acceleration torque with all six task rows, and ||(J J^T + lam2 I)^-1||_F^2",
+                "the resolved acceleration torque, and ||(J_S J_S^T + lam2 I)^-1||_F^2",
                 "task"),
     FunctionDef("workspace_velocity",
                 (_q, _pose, _twist, Argument("wv_gains", ("wv",), "1/s"), _lam2),
                 (Argument("qd_cmd", ("n",), "rad/s or m/s"), _frob2),
-                "the workspace velocity command (all six rows), and ||(J J^T + lam2 I)^-1||_F^2",
+                "the workspace velocity command, and ||(J_S J_S^T + lam2 I)^-1||_F^2",
                 "task"),
 )
 

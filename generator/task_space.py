@@ -1,28 +1,33 @@
 """The task-space control laws of the "task" group, as CasADi expressions (one compiled call a tick).
 
-Two laws of controllers/, each with all six task rows [x y z wx wy wz] and the tip frame:
+Two laws of controllers/, for the task rows S of [x y z wx wy wz] given by a 0/1 mask (D = diag
+of it; J_S, e_S: the rows in S; W = (J_S J_S^T + lam2 I)^-1, see :func:`damped_gram_inverse`):
 
 * resolved acceleration (controllers.resolved_acceleration.ResolvedAcceleration)::
 
-      e = [p_d - p; log(R_d R^T)^vee],  a = xdd_d - Jdot qd + Kv (V_d - J qd) + Kp e
-      qdd = J^T W (a - J z) + z,  z = -null_damping qd + posture_gain (q_rest - q)   (n > 6)
-      qdd = J^T W a                                                                  (n <= 6)
-      tau = M qdd + C qd + G + armature qdd + viscous qd + coulomb sign(J^T W V_d)
+      e = [p_d - p; log(R_d R^T)^vee],  a = (xdd_d - Jdot qd + Kv (V_d - J qd) + Kp e)_S
+      qdd = J_S^T W (a - J_S z) + z,  z = redundant (-null_damping qd + posture_gain (q_rest - q))
+      tau = M qdd + C qd + G + armature qdd + viscous qd + coulomb sign(J_S^T W V_d,S)
 
-* workspace velocity (controllers.workspace_velocity.WorkspaceVelocity, all three frames)::
+  ra_gains (81 + n,): Kp (36, row-major 6x6, zero outside S), Kv (36, the same), null_damping,
+  posture_gain, redundant (1 when n exceeds the number of rows, else 0), mask (6), q_rest (n).
 
-      xi = [V(w)^-1 (p_d - p); w],  w = log(R_d R^T)^vee,  xi^b = log(g^-1 g_d)^vee
-      U = V_d + [w_d x (p - p_d); 0] + (Kp xi                          frame "tip"
-                                        | blockdiag(R, R) Kp xi^b       frame "body"
-                                        | [y_v + y_w x p; y_w], y = Kp Ad_g xi^b   frame "spatial")
-      qd_cmd = J^T W (U - J z) + z,  z = posture_gain (q_rest - q)
+* workspace velocity (controllers.workspace_velocity.WorkspaceVelocity)::
 
-with W = (J J^T + lam2 I)^-1 by an unrolled Cholesky factorization. The damping lam2 is an input:
-the controller passes 0, and the function also returns ||(J J^T + lam2 I)^-1||_F^2, the bound the
-NumPy path (controllers.linalg.damped_gram_inverse) tests; when it fails the controller computes
-lam2 from the smallest eigenvalue of J J^T and calls again. The SE(3) error follows
-controllers/se3.py branch for branch (series below 1e-6 rad, the axis from the symmetric part
-above pi - 1e-4), with CasADi's if_else (no branch taken leaks a NaN into the result).
+      xi = [V(w)^-1 (p_d - p); w], w = log(R_d R^T)^vee  ([p_d - p; 0] with no orientation row)
+      xi^b = log(g^-1 g_d)^vee,  U = V_d + [w_d x (p - p_d); 0]
+      U_S += Kp xi (frame "tip") | blockdiag(R, R) Kp xi^b ("body")
+             | [y_v + y_w x p; y_w], y = Kp Ad_g xi^b ("spatial"; body and spatial need all rows)
+      qd_cmd = J_S^T W (U_S - J_S z) + z,  z = posture_gain (q_rest - q)
+
+  wv_gains (45 + n,): Kp (36), posture_gain, frame (0 tip, 1 spatial, 2 body), orientation (1
+  when a row of S is an orientation row), mask (6), q_rest (n).
+
+The damping lam2 is an input: the controller passes 0, and each function also returns
+||W||_F^2, the bound the NumPy path (controllers.linalg.damped_gram_inverse) tests; when it fails
+the controller computes lam2 from the smallest eigenvalue of J_S J_S^T and calls again. The SE(3)
+error follows controllers/se3.py branch for branch (series below 1e-6 rad, the axis from the
+symmetric part above pi - 1e-4), with CasADi's if_else (no branch taken leaks a NaN).
 """
 
 from __future__ import annotations
@@ -103,11 +108,19 @@ def error_twist(g: ca.SX, g_desired: ca.SX) -> ca.SX:
     return ca.vertcat(v_inverse_times(e[3:], e[:3]), e[3:])
 
 
-def damped_gram_inverse(J: ca.SX, lam2: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """(W = (J J^T + lam2 I)^-1, ||W||_F^2) by an unrolled Cholesky factorization."""
+def damped_gram_inverse(J: ca.SX, lam2: ca.SX, mask: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(W, ||W||_F^2) with W = (J_S J_S^T + lam2 I)^-1 on the rows S of J where mask is 1, zero
+    elsewhere, by an unrolled Cholesky factorization.
+
+    The factorization runs on D (J J^T + lam2 I) D + (I - D), D = diag(mask): a row not in S
+    becomes a row of the identity, decoupled from the others, so every entry of the factor
+    mixing it with S is an exact zero and the rows in S see the arithmetic of J_S J_S^T alone.
+    """
     m = J.shape[0]
-    A = ca.mtimes(J, J.T) + lam2 * ca.SX.eye(m)
+    D = ca.diag(mask)
+    A = ca.mtimes(ca.mtimes(D, ca.mtimes(J, J.T) + lam2 * ca.SX.eye(m)), D) + (ca.SX.eye(m) - D)
     W = cholesky_apply(cholesky_factor(A), ca.SX.eye(m))
+    W = ca.mtimes(ca.mtimes(D, W), D)
     return W, ca.sumsqr(W)
 
 
@@ -126,46 +139,46 @@ def task_specs(chain: Chain, prefix: str) -> dict[str, FunctionSpec]:
     joints = chain.joints
     armature, viscous, coulomb = (ca.DM([getattr(j, k) for j in joints]) for k in ("armature", "viscous", "coulomb"))
     sym = {name: ca.SX.sym(name, size) for name, size in (("pose", 16), ("twist", 6), ("accel", 6),
-                                                         ("ra_gains", 74 + n), ("wv_gains", 38 + n),
+                                                         ("ra_gains", 81 + n), ("wv_gains", 45 + n),
                                                          ("lam2", 1))}
     pose = _matrix(sym["pose"], 0, 4)
     twist, lam2 = sym["twist"], sym["lam2"][0]
-    W, frob2 = damped_gram_inverse(J, lam2)
 
     # resolved acceleration
     k = sym["ra_gains"]
     Kp, Kv = _matrix(k, 0, 6), _matrix(k, 36, 6)
-    null_damping, posture_gain, q_rest = k[72], k[73], k[74:]
-    e = pose_error(pose, T)
-    a = sym["accel"] - ca.mtimes(Jdot, qd)
-    a = a + (ca.mtimes(Kv, twist - ca.mtimes(J, qd)) + ca.mtimes(Kp, e))
-    if n > 6:
-        z = -null_damping * qd + posture_gain * (q_rest - q)
-        qdd = ca.mtimes(J.T, ca.mtimes(W, a - ca.mtimes(J, z))) + z
-    else:
-        qdd = ca.mtimes(J.T, ca.mtimes(W, a))
+    null_damping, posture_gain, redundant, mask, q_rest = k[72], k[73], k[74], k[75:81], k[81:]
+    D = ca.diag(mask)
+    W, frob2_ra = damped_gram_inverse(J, lam2, mask)
+    e = ca.mtimes(D, pose_error(pose, T))
+    a = ca.mtimes(D, sym["accel"] - ca.mtimes(Jdot, qd))
+    a = a + (ca.mtimes(Kv, ca.mtimes(D, twist - ca.mtimes(J, qd))) + ca.mtimes(Kp, e))
+    z = redundant * (-null_damping * qd + posture_gain * (q_rest - q))
+    qdd = ca.mtimes(J.T, ca.mtimes(W, a - ca.mtimes(J, z))) + z
     direction = ca.mtimes(J.T, ca.mtimes(W, twist))
     tau = (ca.mtimes(M, qdd) + bias) + joint_law.joint_torque(qdd, qd, armature, viscous, coulomb, ca.sign, direction)
 
     # workspace velocity: the feedback in the frame of code k[37] (0 tip, 1 spatial, 2 body)
     k = sym["wv_gains"]
-    Kp, posture_gain, frame, q_rest = _matrix(k, 0, 6), k[36], k[37], k[38:]
+    Kp, posture_gain, frame, orientation, mask, q_rest = _matrix(k, 0, 6), k[36], k[37], k[38], k[39:45], k[45:]
+    D = ca.diag(mask)
+    W, frob2_wv = damped_gram_inverse(J, lam2, mask)
     w_d = twist[3:]
-    r = T[:3, 3] - pose[:3, 3]
-    U = twist + ca.vertcat(ca.cross(w_d, r), ca.SX.zeros(3))
     R, p = T[:3, :3], T[:3, 3]
-    tip = ca.mtimes(Kp, error_twist(T, pose))
+    U = twist + ca.vertcat(ca.cross(w_d, p - pose[:3, 3]), ca.SX.zeros(3))
+    # no orientation row controlled: xi = [p_d - p; 0] (WorkspaceVelocity.error_twist)
+    xi = ca.if_else(orientation > 0.5, error_twist(T, pose), ca.vertcat(pose[:3, 3] - p, ca.SX.zeros(3)))
+    tip = ca.mtimes(Kp, ca.mtimes(D, xi))
     xi_b = body_error_twist(T, pose)
     body = ca.mtimes(ca.diagcat(R, R), ca.mtimes(Kp, xi_b))                  # se3.body_to_tip_world
-    hat_p = ca.skew(p)
-    adjoint = ca.vertcat(ca.horzcat(R, ca.mtimes(hat_p, R)), ca.horzcat(ca.SX.zeros(3, 3), R))
+    adjoint = ca.vertcat(ca.horzcat(R, ca.mtimes(ca.skew(p), R)), ca.horzcat(ca.SX.zeros(3, 3), R))
     y = ca.mtimes(Kp, ca.mtimes(adjoint, xi_b))
     spatial = y + ca.vertcat(ca.cross(y[3:], p), ca.SX.zeros(3))              # se3.spatial_to_tip_world
-    U = U + ca.if_else(frame < 0.5, tip, ca.if_else(frame < 1.5, spatial, body))
+    U = ca.mtimes(D, U) + ca.if_else(frame < 0.5, tip, ca.if_else(frame < 1.5, spatial, body))
     z = posture_gain * (q_rest - q)
     qd_cmd = ca.mtimes(J.T, ca.mtimes(W, U - ca.mtimes(J, z))) + z
 
-    outputs = {"resolved_acceleration": (tau, frob2), "workspace_velocity": (qd_cmd, frob2)}
+    outputs = {"resolved_acceleration": (tau, frob2_ra), "workspace_velocity": (qd_cmd, frob2_wv)}
     symbols = {"q": q, "qd": qd, **sym}
     return {d.name: make_spec(prefix, dimensions(n), d, [symbols[a.name] for a in d.inputs],
                               tuple(ca.cse(ca.densify(y)) for y in outputs[d.name]))

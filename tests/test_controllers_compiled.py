@@ -58,42 +58,48 @@ def _reference(robot, q: np.ndarray, angle: float, rng: np.random.Generator) -> 
     return Reference(task=TaskSample(gd, rng.normal(0.0, 0.3, 6), rng.normal(0.0, 1.0, 6)))
 
 
-def _gains(rng: np.random.Generator, kind: int) -> object:
+def _gains(rng: np.random.Generator, kind: int, m: int) -> object:
     if kind == 0:
         return 300.0
     if kind == 1:
-        return rng.uniform(1.0, 500.0, 6)
-    A = rng.normal(size=(6, 6))
-    return A @ A.T + np.eye(6)
+        return rng.uniform(1.0, 500.0, m)
+    A = rng.normal(size=(m, m))
+    return A @ A.T + np.eye(m)
 
 
-def _pairs(robot, rng: np.random.Generator, kind: int) -> list[tuple[object, object]]:
-    """(compiled, NumPy) controller pairs with the same configuration."""
-    Kp, Kv = _gains(rng, kind), _gains(rng, (kind + 1) % 3)
+def _pairs(robot, rng: np.random.Generator, kind: int, rows: tuple[int, ...] | None = None) -> list[tuple[object, object]]:
+    """(compiled, NumPy) controller pairs with the same configuration (task rows ``rows``, None: the default)."""
+    m = len(rows) if rows is not None else (6 if robot.n >= 6 else 2)
+    Kp, Kv = _gains(rng, kind, m), _gains(rng, (kind + 1) % 3, m)
     q_rest = rng.uniform(-1.0, 1.0, robot.n)
     options = [dict(), dict(null_damping=0.0), dict(posture_gain=5.0, q_rest=q_rest),
                dict(null_damping=0.0, posture_gain=0.0, epsilon=0.1, max_damping=0.2)]
-    pairs = [(ResolvedAcceleration(robot, Kp=Kp, Kv=Kv, **o), ResolvedAcceleration(robot, Kp=Kp, Kv=Kv, compiled=False, **o))
-             for o in options]
-    for o in (dict(), dict(posture_gain=2.0, q_rest=q_rest), dict(epsilon=0.1, max_damping=0.2),
-              dict(frame="spatial"), dict(frame="body", posture_gain=2.0, q_rest=q_rest)):
-        pairs.append((WorkspaceVelocity(robot, Kp=Kp, **o), WorkspaceVelocity(robot, Kp=Kp, compiled=False, **o)))
+    pairs = [(ResolvedAcceleration(robot, Kp=Kp, Kv=Kv, rows=rows, **o),
+              ResolvedAcceleration(robot, Kp=Kp, Kv=Kv, rows=rows, compiled=False, **o)) for o in options]
+    wv = [dict(), dict(posture_gain=2.0, q_rest=q_rest), dict(epsilon=0.1, max_damping=0.2)]
+    if m == 6:
+        wv += [dict(frame="spatial"), dict(frame="body", posture_gain=2.0, q_rest=q_rest)]
+    for o in wv:
+        pairs.append((WorkspaceVelocity(robot, Kp=Kp, rows=rows, **o), WorkspaceVelocity(robot, Kp=Kp, rows=rows, compiled=False, **o)))
     for fast, slow in pairs:
         assert fast.compiled and not slow.compiled
     return pairs
 
 
-@pytest.mark.parametrize("robot_name", ["sawyer", "puma560"])
-def test_compiled_laws_agree_with_the_numpy_path_at_random_states(models, robot_name):
-    """sawyer (7 joints: the null-space terms) and puma560 (6 joints, armature and Coulomb friction)."""
+@pytest.mark.parametrize("robot_name, rows", [("sawyer", None), ("puma560", None), ("sawyer", (0, 1, 2)),
+                                             ("sawyer", (3, 4, 5)), ("puma560", (0, 1, 2, 5)), ("planar2", None)])
+def test_compiled_laws_agree_with_the_numpy_path_at_random_states(models, robot_name, rows):
+    """sawyer (7 joints: the null-space terms), puma560 (6 joints, armature and Coulomb friction;
+    redundant for four rows), subsets of the rows (position only, orientation only) and planar2
+    (2 joints, rows (0, 1))."""
     robot = models(robot_name)
     rng = np.random.default_rng(11)
-    for trial in range(60):
+    for trial in range(60 if rows is None else 30):
         q, qd = rng.uniform(-2.5, 2.5, robot.n), rng.normal(0.0, 1.0, robot.n)
         angle = ANGLES[trial % len(ANGLES)]
         ref = _reference(robot, q, angle, rng)
         rtol = RTOL_NEAR_PI if math.pi - 1e-3 < angle < math.pi - 1e-4 else RTOL
-        for fast, slow in _pairs(robot, rng, trial % 3):
+        for fast, slow in _pairs(robot, rng, trial % 3, rows):
             _close(fast.command(q, qd, ref), slow.command(q, qd, ref), f"{type(fast).__name__} trial {trial}", rtol)
 
 
@@ -177,11 +183,7 @@ def test_se3_error_expressions_match_se3_near_angle_0_and_pi():
             np.testing.assert_allclose(xi_b, se3_log(se3_inverse(g) @ gd), rtol=0, atol=exact, err_msg=f"angle {angle}")
 
 
-def test_configurations_without_a_compiled_law_take_the_numpy_path(sawyer, planar2):
-    assert not ResolvedAcceleration(sawyer, Kp=1.0, Kv=1.0, rows=(0, 1, 2)).compiled
-    assert not WorkspaceVelocity(sawyer, Kp=1.0, rows=(0, 1, 2, 5)).compiled
-    assert not ResolvedAcceleration(planar2, Kp=1.0, Kv=1.0).compiled      # rows (0, 1)
-
+def test_models_that_are_not_generated_builds_take_the_numpy_path(sawyer):
     class Wrapped:            # a complete model that is not a generated build
         def __init__(self, robot):
             for name in ("name", "n", "joint_names", "gravity", "lower", "upper", "velocity_limit", "effort_limit",
@@ -189,11 +191,14 @@ def test_configurations_without_a_compiled_law_take_the_numpy_path(sawyer, plana
                 setattr(self, name, getattr(robot, name))
 
     assert not WorkspaceVelocity(Wrapped(sawyer), Kp=1.0).compiled
+    assert not ResolvedAcceleration(Wrapped(sawyer), Kp=1.0, Kv=1.0).compiled
     with pytest.raises(ControllerError, match="not a model from generator.load"):
         ResolvedAcceleration(Wrapped(sawyer), Kp=1.0, Kv=1.0, compiled=True)
-    with pytest.raises(ControllerError, match=r"rows \(0, 1, 2\) are not all six"):
-        ResolvedAcceleration(sawyer, Kp=1.0, Kv=1.0, rows=(0, 1, 2), compiled=True)
     assert ResolvedAcceleration(sawyer, Kp=1.0, Kv=1.0, compiled=True).compiled
+    assert WorkspaceVelocity(sawyer, Kp=1.0, rows=(0, 1, 2), frame="tip").compiled
+    with pytest.raises(ControllerError, match="reference pose: expected a 4x4 transform"):
+        ResolvedAcceleration(sawyer, Kp=1.0, Kv=1.0).command(np.zeros(7), np.zeros(7),
+                                                             Reference(task=TaskSample(np.eye(3), np.zeros(6), np.zeros(6))))
 
 
 def test_task_group_numpy_and_casadi_forms_agree_with_the_compiled_law(sawyer):
@@ -202,8 +207,9 @@ def test_task_group_numpy_and_casadi_forms_agree_with_the_compiled_law(sawyer):
     group = sawyer.group("task")
     npm = group.numpy_module()
     rng = np.random.default_rng(14)
-    gains_ra = np.concatenate([np.eye(6).ravel() * 100.0, np.eye(6).ravel() * 20.0, [10.0, 25.0], np.zeros(7)])
-    gains_wv = np.concatenate([np.eye(6).ravel() * 10.0, [1.0, 1.0], np.zeros(7)])      # frame "spatial"
+    mask = np.ones(6)
+    gains_ra = np.concatenate([np.eye(6).ravel() * 100.0, np.eye(6).ravel() * 20.0, [10.0, 25.0, 1.0], mask, np.zeros(7)])
+    gains_wv = np.concatenate([np.eye(6).ravel() * 10.0, [1.0, 1.0, 1.0], mask, np.zeros(7)])    # frame "spatial"
     f_ra = sawyer.casadi("resolved_acceleration")
     for angle in (0.0, 1e-9, 1.0, math.pi - 1e-6):
         q, qd = rng.uniform(-2, 2, 7), rng.normal(0, 1, 7)
@@ -217,3 +223,13 @@ def test_task_group_numpy_and_casadi_forms_agree_with_the_compiled_law(sawyer):
         _close(frob2_np, frob2, "numpy module frob2")
         _close(qd_np, sawyer.workspace_velocity(q, pose, task.twist, gains_wv, lam2)[0], "numpy module wv")
         _close(np.array(f_ra(q, qd, pose, task.twist, task.accel, gains_ra, lam2)[0]).ravel(), tau, "casadi")
+
+
+def test_compiled_laws_agree_on_planar2_stretched_out(planar2):
+    """planar2 (rows (0, 1)) at and near its stretched-out singularity q2 = 0, reaching far."""
+    rng = np.random.default_rng(15)
+    for q2 in (0.0, 1e-12, 1e-6, 1e-3, 0.03, 0.1, 0.5, -0.2):
+        q, qd = np.array([0.3, q2]), rng.normal(0.0, 1.0, 2)
+        ref = _reference(planar2, q, 0.0, rng)
+        for fast, slow in _pairs(planar2, rng, int(abs(q2) * 1e3) % 3):
+            _close(fast.command(q, qd, ref), slow.command(q, qd, ref), f"{type(fast).__name__} q2 = {q2}")
