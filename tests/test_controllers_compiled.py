@@ -112,38 +112,45 @@ def test_compiled_laws_agree_near_and_at_singular_configurations(sawyer, monkeyp
     """States with the smallest eigenvalue of J J^T from 0 (q = 0: the arm stretched out) across
     epsilon^2: full damping, partial damping, the bound failing without damping, and no damping."""
     rng = np.random.default_rng(12)
-    calls: list[float] = []
+    bound_failed: list[float] = []      # the damping of each tick whose fast bound failed
     law = DampedLaw.__call__
 
-    def counting(self, q, *args):
+    def recording(self, q, *args):
         inner = self.law
+        calls: list[float] = []
         self.law = lambda *a: (calls.append(float(a[-1][0])), inner(*a))[1]
         try:
             return law(self, q, *args)
         finally:
             self.law = inner
+            if len(calls) > 1 or self.epsilon ** 4 * float(inner(q, *args, np.zeros(1))[1][0]) > 1.0:
+                bound_failed.append(calls[-1])
 
-    monkeypatch.setattr(DampedLaw, "__call__", counting)
+    monkeypatch.setattr(DampedLaw, "__call__", recording)
     eps2 = 0.05 ** 2
     states = [np.zeros(7)]
     direction = rng.normal(size=7)
     lo, hi = 0.0, 1.0            # bisect the scale s of q = s * direction onto lambda_min = eps^2
+    while _lambda_min(sawyer, hi * direction) < eps2:
+        lo, hi = hi, 2.0 * hi
     for _ in range(60):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if _lambda_min(sawyer, mid * direction) < eps2 else (lo, mid)
     s_edge = 0.5 * (lo + hi)
-    for f in (1e-9, 1e-3, 0.3, 0.9, 0.999, 1.001, 1.1, 2.0):
+    for f in (1e-9, 1e-3, 0.3, 0.9, 0.999, 1.0 + 1e-9, 1.0 + 1e-7, 1.001, 1.1, 2.0):
         states.append(f * s_edge * direction)
     lam = [_lambda_min(sawyer, q) for q in states]
-    assert lam[0] < 1e-12 and min(lam[1:4]) < 0.5 * eps2 and any(eps2 < x < 1.5 * eps2 for x in lam)
+    assert lam[0] < 1e-12 and min(lam[1:4]) < 0.5 * eps2 and any(eps2 < x < 1.001 * eps2 for x in lam)
     for k, q in enumerate(states):
         qd = rng.normal(0.0, 1.0, 7)
         ref = _reference(sawyer, q, 1.0, rng)
-        for fast, slow in _pairs(sawyer, rng, k % 3):
-            _close(fast.command(q, qd, ref), slow.command(q, qd, ref), f"state {k} (lambda_min {lam[k]:.3g})")
-    damped = [x for x in calls if x > 0.0]
-    # the damped second call happened, with the damping law's values
-    assert damped and max(damped) <= 0.2 ** 2 and any(abs(x - damping(0.0, 0.05, 0.05)) < 1e-12 for x in damped)
+        for rows in (None, (0, 1, 2, 4)):
+            for fast, slow in _pairs(sawyer, rng, k % 3, rows):
+                _close(fast.command(q, qd, ref), slow.command(q, qd, ref), f"state {k} (lambda_min {lam[k]:.3g})")
+    # damped ticks (the second call, with the damping law's value at q = 0) and ticks whose bound
+    # failed while no damping was due (lambda_min just above epsilon^2)
+    assert any(abs(x - damping(0.0, 0.05, 0.05)) < 1e-12 for x in bound_failed)
+    assert any(x == 0.0 for x in bound_failed) and max(bound_failed) <= 0.2 ** 2
 
 
 def _se3_functions() -> tuple[ca.Function, ca.Function, ca.Function]:
