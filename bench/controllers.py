@@ -29,7 +29,9 @@ import numpy as np  # noqa: E402
 import generator  # noqa: E402
 from controllers.experiments import (CONTROLLERS, home_configuration, make_controller,  # noqa: E402
                                      make_reference, make_trajectory, run_tracking)
+from controllers.base import Reference  # noqa: E402
 from controllers.simulation import PlantOptions  # noqa: E402
+from controllers.trajectories import TaskSample  # noqa: E402
 
 
 TICK_TARGET_US = 10.0   # issue 11, target 6
@@ -44,6 +46,28 @@ def tick_us(command, states, refs, repeats: int = 15) -> float:
             command(q, qd, ref)
         runs.append((time.perf_counter() - t) / len(states) * 1e6)
     return statistics.median(runs)
+
+
+def singular_ticks(robot, q0: np.ndarray) -> float:
+    """Ticks of the task-space controllers at q = 0 (on sawyer the arm stretched out: J J^T nearly
+    singular, so the damped pseudo-inverse needs the smallest eigenvalue and a second call)."""
+    q = np.zeros(robot.n)
+    J = robot.J(q)
+    lam = float(np.linalg.eigvalsh(J @ J.T)[0])
+    rng = np.random.default_rng(1)
+    states = [(q, rng.normal(0, 1e-2, robot.n)) for _ in range(50)]
+    ref = Reference(task=TaskSample(robot.fk(q0), np.zeros(6), np.zeros(6)))
+    refs = [ref] * len(states)
+    worst = 0.0
+    for cname in ("resolved_acceleration", "workspace_velocity"):
+        ctrl = make_controller(cname, robot, q0)
+        if getattr(ctrl, "compiled", False):
+            us = tick_us(ctrl.command, states, refs)
+            worst = max(worst, us)
+            print(f"{cname + ' at q = 0':<28} {us:9.1f} "
+                  f"{tick_us(ctrl.numpy_command, states, refs):16.1f}   (smallest eigenvalue of J J^T "
+                  f"{lam:.2g}, epsilon^2 {ctrl.epsilon ** 2:.2g})")
+    return worst
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -72,10 +96,13 @@ def main(argv: list[str] | None = None) -> int:
         run = run_tracking(robot, cname, "circle", PlantOptions(rate=1000.0), q0=q0, reference=reference)
         wall = time.perf_counter() - t
         print(f"{cname:<28} {us:9.1f} {numpy_us} {wall:18.2f} {run.metrics['rms_position_error'] * 1e3:15.4f}")
-    verdict = "met" if worst <= TICK_TARGET_US else "NOT met"
-    print(f"target (issue 11): every tick at most {TICK_TARGET_US:.0f} us on a 7-joint arm: worst here "
-          f"{worst:.1f} us, {verdict}; 10 s at 1 kHz in a few seconds (the circle run is "
-          f"{reference.duration + 1.0:.0f} s of simulated time)")
+    worst_singular = singular_ticks(robot, q0)
+    verdict = lambda us: "met" if us <= TICK_TARGET_US else "NOT met"  # noqa: E731
+    print(f"target (issue 11): every tick at most {TICK_TARGET_US:.0f} us on a 7-joint arm: worst along the "
+          f"circle {worst:.1f} us, {verdict(worst)}; worst at q = 0 {worst_singular:.1f} us, "
+          f"{verdict(worst_singular)}")
+    print(f"target (issue 3): 10 s at 1 kHz in a few seconds (the circle run is {reference.duration + 1.0:.0f} s "
+          "of simulated time)")
     print("ticks are medians; the machine may be shared (other processes change them)")
     return 0
 
