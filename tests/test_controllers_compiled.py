@@ -67,7 +67,8 @@ def _gains(rng: np.random.Generator, kind: int, m: int) -> object:
     return A @ A.T + np.eye(m)
 
 
-def _pairs(robot, rng: np.random.Generator, kind: int, rows: tuple[int, ...] | None = None) -> list[tuple[object, object]]:
+def _pairs(robot, rng: np.random.Generator, kind: int,
+           rows: tuple[int, ...] | None = None) -> list[tuple[object, object]]:
     """(compiled, NumPy) controller pairs with the same configuration (task rows ``rows``, None: the default)."""
     m = len(rows) if rows is not None else (6 if robot.n >= 6 else 2)
     Kp, Kv = _gains(rng, kind, m), _gains(rng, (kind + 1) % 3, m)
@@ -80,7 +81,8 @@ def _pairs(robot, rng: np.random.Generator, kind: int, rows: tuple[int, ...] | N
     if m == 6:
         wv += [dict(frame="spatial"), dict(frame="body", posture_gain=2.0, q_rest=q_rest)]
     for o in wv:
-        pairs.append((WorkspaceVelocity(robot, Kp=Kp, rows=rows, **o), WorkspaceVelocity(robot, Kp=Kp, rows=rows, compiled=False, **o)))
+        pairs.append((WorkspaceVelocity(robot, Kp=Kp, rows=rows, **o),
+                      WorkspaceVelocity(robot, Kp=Kp, rows=rows, compiled=False, **o)))
     for fast, slow in pairs:
         assert fast.compiled and not slow.compiled
     return pairs
@@ -203,9 +205,9 @@ def test_models_that_are_not_generated_builds_take_the_numpy_path(sawyer):
         ResolvedAcceleration(Wrapped(sawyer), Kp=1.0, Kv=1.0, compiled=True)
     assert ResolvedAcceleration(sawyer, Kp=1.0, Kv=1.0, compiled=True).compiled
     assert WorkspaceVelocity(sawyer, Kp=1.0, rows=(0, 1, 2), frame="tip").compiled
+    flat = Reference(task=TaskSample(np.eye(3), np.zeros(6), np.zeros(6)))
     with pytest.raises(ControllerError, match="reference pose: expected a 4x4 transform"):
-        ResolvedAcceleration(sawyer, Kp=1.0, Kv=1.0).command(np.zeros(7), np.zeros(7),
-                                                             Reference(task=TaskSample(np.eye(3), np.zeros(6), np.zeros(6))))
+        ResolvedAcceleration(sawyer, Kp=1.0, Kv=1.0).command(np.zeros(7), np.zeros(7), flat)
 
 
 def test_task_group_numpy_and_casadi_forms_agree_with_the_compiled_law(sawyer):
@@ -215,7 +217,8 @@ def test_task_group_numpy_and_casadi_forms_agree_with_the_compiled_law(sawyer):
     npm = group.numpy_module()
     rng = np.random.default_rng(14)
     mask = np.ones(6)
-    gains_ra = np.concatenate([np.eye(6).ravel() * 100.0, np.eye(6).ravel() * 20.0, [10.0, 25.0, 1.0], mask, np.zeros(7)])
+    gains_ra = np.concatenate([np.eye(6).ravel() * 100.0, np.eye(6).ravel() * 20.0, [10.0, 25.0, 1.0], mask,
+                               np.zeros(7)])
     gains_wv = np.concatenate([np.eye(6).ravel() * 10.0, [1.0, 1.0, 1.0], mask, np.zeros(7)])    # frame "spatial"
     f_ra = sawyer.casadi("resolved_acceleration")
     for angle in (0.0, 1e-9, 1.0, math.pi - 1e-6):
