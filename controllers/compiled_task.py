@@ -10,8 +10,8 @@ path of the controller. Both paths compute the same law.
 Damping: the compiled law takes lam2 and returns f = ||(J J^T + lam2 I)^-1||_F^2. A tick calls
 it with lam2 = 0; when epsilon^4 f <= 1 the smallest singular value of J is at least epsilon,
 so no damping is due and the answer stands (the test of controllers.linalg.damped_gram_inverse).
-Otherwise lam2 comes from the smallest eigenvalue of J J^T (:func:`controllers.linalg.damping`)
-and, if it is positive, the law is called again with it.
+Otherwise lam2 comes from the smallest eigenvalue of J J^T, which the law returns too
+(:func:`controllers.linalg.damping`), and, if it is positive, the law is called again with it.
 """
 
 from __future__ import annotations
@@ -74,25 +74,23 @@ def row_mask(rows: tuple[int, ...]) -> np.ndarray:
 class DampedLaw:
     """Calls a compiled task law with the damping of :func:`controllers.linalg.damped_gram_inverse`.
 
-    law(*args, lam2) -> (result, frob2); jacobian(q) -> J (6, n), of which the task ``rows``
-    give the eigenvalue when the fast bound fails.
+    law(*args, lam2) -> (result, ||W||_F^2, J_S J_S^T embedded in 6x6); the task ``rows`` S pick
+    the Gram matrix whose smallest eigenvalue sets the damping when the fast bound fails.
     """
 
-    def __init__(self, law: Callable[..., Any], jacobian: Callable[[np.ndarray], np.ndarray],
-                 rows: tuple[int, ...], epsilon: float, max_damping: float):
-        self.law, self.jacobian = law, jacobian
-        self.rows = None if rows == (0, 1, 2, 3, 4, 5) else np.array(rows)
+    def __init__(self, law: Callable[..., Any], rows: tuple[int, ...], epsilon: float, max_damping: float):
+        self.law = law
+        self.rows = None if rows == (0, 1, 2, 3, 4, 5) else np.ix_(rows, rows)
         self.epsilon, self.max_damping = float(epsilon), float(max_damping)
         self._eps4 = self.epsilon ** 4
 
     def __call__(self, q: np.ndarray, *args: Any) -> np.ndarray:
-        out, frob2 = self.law(q, *args, _NO_DAMPING)
+        out, frob2, gram = self.law(q, *args, _NO_DAMPING)
         if 1.0 >= self._eps4 * frob2[0]:     # False for nan or inf (a singular J J^T)
             return out
-        J = np.asarray(self.jacobian(q))
         if self.rows is not None:
-            J = J[self.rows]
-        lam2 = damping(float(np.linalg.eigvalsh(J @ J.T)[0]), self.epsilon, self.max_damping)
+            gram = gram[self.rows]
+        lam2 = damping(float(np.linalg.eigvalsh(gram)[0]), self.epsilon, self.max_damping)
         if lam2 > 0.0:
-            out, _ = self.law(q, *args, np.array([lam2]))
+            out = self.law(q, *args, np.array([lam2]))[0]
         return out

@@ -78,7 +78,7 @@ class ResolvedAcceleration(Controller):
         joint_terms = JointTerms(robot)
         self._joint_terms = joint_terms if joint_terms.active else None
         law = task_law(robot, "resolved_acceleration", compiled)
-        self._law = None if law is None else DampedLaw(law, robot.J, self.rows, self.epsilon, self.max_damping)
+        self._law = None if law is None else DampedLaw(law, self.rows, self.epsilon, self.max_damping)
         q_rest = np.zeros(self.n) if self.q_rest is None else self.q_rest
         self._gains = np.concatenate([embedded_gain(self.Kp, self.rows), embedded_gain(self.Kv, self.rows),
                                       [self.null_damping, self.posture_gain, float(self._redundant)],

@@ -79,7 +79,7 @@ class WorkspaceVelocity(Controller):
         self._orientation = any(r >= 3 for r in self.rows)
         self._terms = model_evaluator(robot, ("J", "fk"))
         law = task_law(robot, "workspace_velocity", compiled)
-        self._law = None if law is None else DampedLaw(law, robot.J, self.rows, self.epsilon, self.max_damping)
+        self._law = None if law is None else DampedLaw(law, self.rows, self.epsilon, self.max_damping)
         q_rest = np.zeros(self.n) if self.q_rest is None else self.q_rest
         self._gains = np.concatenate([embedded_gain(self.Kp, self.rows),
                                       [self.posture_gain, FRAMES.index(frame), float(self._orientation)],

@@ -166,17 +166,18 @@ _pose = Argument("pose", (16,), "m")
 _twist = Argument("twist", (6,), "m/s, rad/s")
 _lam2 = Argument("lam2", (1,), "squared units of J")
 _frob2 = Argument("frob2", (1,), "inverse squared units of J J^T")
+_gram = Argument("JJt", (6, 6), "squared units of J")   # J_S J_S^T, zero outside the rows S
 TASK_FUNCTIONS: tuple[FunctionDef, ...] = (
     FunctionDef("resolved_acceleration",
                 (_q, _qd, _pose, _twist, Argument("accel", (6,), "m/s^2, rad/s^2"),
                  Argument("ra_gains", ("ra",), "1/s^2, 1/s"), _lam2),
-                (_tau, _frob2),
-                "the resolved acceleration torque, and ||(J_S J_S^T + lam2 I)^-1||_F^2",
+                (_tau, _frob2, _gram),
+                "the resolved acceleration torque, ||(J_S J_S^T + lam2 I)^-1||_F^2 and J_S J_S^T",
                 "task"),
     FunctionDef("workspace_velocity",
                 (_q, _pose, _twist, Argument("wv_gains", ("wv",), "1/s"), _lam2),
-                (Argument("qd_cmd", ("n",), "rad/s or m/s"), _frob2),
-                "the workspace velocity command, and ||(J_S J_S^T + lam2 I)^-1||_F^2",
+                (Argument("qd_cmd", ("n",), "rad/s or m/s"), _frob2, _gram),
+                "the workspace velocity command, ||(J_S J_S^T + lam2 I)^-1||_F^2 and J_S J_S^T",
                 "task"),
 )
 

@@ -462,14 +462,14 @@ class Model:
 
     @property
     def resolved_acceleration(self) -> Any:
-        """(q, qd, pose (16,), twist (6,), accel (6,), ra_gains (81 + n,), lam2 (1,)) -> (tau, frob2):
+        """(q, qd, pose (16,), twist (6,), accel (6,), ra_gains (81 + n,), lam2 (1,)) -> (tau, frob2, JJt):
         the resolved acceleration law of controllers.ResolvedAcceleration, compiled (layout of the
         gains and the damping: generator/task_space.py)."""
         return self._function("task", "resolved_acceleration")
 
     @property
     def workspace_velocity(self) -> Any:
-        """(q, pose (16,), twist (6,), wv_gains (45 + n,), lam2 (1,)) -> (qd_cmd, frob2): the
+        """(q, pose (16,), twist (6,), wv_gains (45 + n,), lam2 (1,)) -> (qd_cmd, frob2, JJt): the
         workspace velocity law of controllers.WorkspaceVelocity, compiled."""
         return self._function("task", "workspace_velocity")
 

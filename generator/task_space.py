@@ -24,8 +24,9 @@ of it; J_S, e_S: the rows in S; W = (J_S J_S^T + lam2 I)^-1, see :func:`damped_g
   when a row of S is an orientation row), mask (6), q_rest (n).
 
 The damping lam2 is an input: the controller passes 0, and each function also returns
-||W||_F^2, the bound the NumPy path (controllers.linalg.damped_gram_inverse) tests; when it fails
-the controller computes lam2 from the smallest eigenvalue of J_S J_S^T and calls again. The SE(3)
+||W||_F^2, the bound the NumPy path (controllers.linalg.damped_gram_inverse) tests, and
+J_S J_S^T; when the bound fails the controller computes lam2 from the smallest eigenvalue of
+J_S J_S^T and calls again. The SE(3)
 error follows controllers/se3.py branch for branch (series below 1e-6 rad, the axis from the
 symmetric part above pi - 1e-4), with CasADi's if_else (no branch taken leaks a NaN).
 """
@@ -124,6 +125,12 @@ def damped_gram_inverse(J: ca.SX, lam2: ca.SX, mask: ca.SX) -> tuple[ca.SX, ca.S
     return W, ca.sumsqr(W)
 
 
+def masked_gram(J: ca.SX, mask: ca.SX) -> ca.SX:
+    """D J J^T D: J_S J_S^T on the rows S, zero elsewhere (for the eigenvalue near singularities)."""
+    D = ca.diag(mask)
+    return ca.mtimes(ca.mtimes(D, ca.mtimes(J, J.T)), D)
+
+
 def _matrix(v: ca.SX, start: int, rows: int) -> ca.SX:
     """The (rows, rows) matrix stored row-major in v[start:start + rows^2]."""
     return ca.reshape(v[start:start + rows * rows], rows, rows).T
@@ -178,7 +185,8 @@ def task_specs(chain: Chain, prefix: str) -> dict[str, FunctionSpec]:
     z = posture_gain * (q_rest - q)
     qd_cmd = ca.mtimes(J.T, ca.mtimes(W, U - ca.mtimes(J, z))) + z
 
-    outputs = {"resolved_acceleration": (tau, frob2_ra), "workspace_velocity": (qd_cmd, frob2_wv)}
+    outputs = {"resolved_acceleration": (tau, frob2_ra, masked_gram(J, sym["ra_gains"][75:81])),
+               "workspace_velocity": (qd_cmd, frob2_wv, masked_gram(J, sym["wv_gains"][39:45]))}
     symbols = {"q": q, "qd": qd, **sym}
     return {d.name: make_spec(prefix, dimensions(n), d, [symbols[a.name] for a in d.inputs],
                               tuple(ca.cse(ca.densify(y)) for y in outputs[d.name]))

@@ -225,10 +225,12 @@ def test_task_group_numpy_and_casadi_forms_agree_with_the_compiled_law(sawyer):
         q, qd = rng.uniform(-2, 2, 7), rng.normal(0, 1, 7)
         task = _reference(sawyer, q, angle, rng).task
         pose, lam2 = task.pose.ravel(), np.array([1e-3])
-        tau, frob2 = sawyer.resolved_acceleration(q, qd, pose, task.twist, task.accel, gains_ra, lam2)
+        tau, frob2, gram = sawyer.resolved_acceleration(q, qd, pose, task.twist, task.accel, gains_ra, lam2)
+        J = sawyer.J(q)
+        _close(gram, J @ J.T, "J J^T")
         with np.errstate(all="ignore"):   # the branches not taken may divide by zero
-            tau_np, frob2_np = npm.resolved_acceleration(q, qd, pose, task.twist, task.accel, gains_ra, lam2)
-            qd_np, _ = npm.workspace_velocity(q, pose, task.twist, gains_wv, lam2)
+            tau_np, frob2_np, _ = npm.resolved_acceleration(q, qd, pose, task.twist, task.accel, gains_ra, lam2)
+            qd_np = npm.workspace_velocity(q, pose, task.twist, gains_wv, lam2)[0]
         _close(tau_np, tau, f"numpy module, angle {angle}")
         _close(frob2_np, frob2, "numpy module frob2")
         _close(qd_np, sawyer.workspace_velocity(q, pose, task.twist, gains_wv, lam2)[0], "numpy module wv")
