@@ -8,6 +8,7 @@ import numpy as np
 
 from .base import (Controller, ControllerError, JointTerms, Reference, RobotModel, compact_gain, default_task_rows,
                    gain_matrix, gain_times, model_evaluator)
+from .compiled_task import DampedLaw, embedded_gain, flat_pose, row_mask, task_law
 from .linalg import damped_gram_inverse
 from .se3 import pose_error
 
@@ -37,6 +38,10 @@ class ResolvedAcceleration(Controller):
 
     Kp [1/s^2], Kv [1/s]: scalar, vector of len(rows) or square symmetric positive definite.
     Output: joint torques [N m].
+
+    compiled: on a model from ``generator.load``, a tick is one call of the model's compiled law
+    (:mod:`controllers.compiled_task`, the same arithmetic up to rounding); None (default) uses it
+    when available, False always takes the NumPy path, True requires it.
     """
 
     output = "torque"
@@ -45,7 +50,7 @@ class ResolvedAcceleration(Controller):
     def __init__(self, robot: RobotModel, Kp: float | Sequence[float] | np.ndarray,
                  Kv: float | Sequence[float] | np.ndarray, rows: Sequence[int] | None = None,
                  null_damping: float = 10.0, posture_gain: float = 0.0, q_rest: Sequence[float] | None = None,
-                 epsilon: float = 0.05, max_damping: float = 0.05):
+                 epsilon: float = 0.05, max_damping: float = 0.05, compiled: bool | None = None):
         super().__init__(robot)
         self.rows = tuple(default_task_rows(robot) if rows is None else rows)
         if not self.rows or len(set(self.rows)) != len(self.rows) or any(r not in range(6) for r in self.rows):
@@ -72,8 +77,28 @@ class ResolvedAcceleration(Controller):
         self._terms = model_evaluator(robot, ("M", "C", "G", "J", "Jdot", "fk"))
         joint_terms = JointTerms(robot)
         self._joint_terms = joint_terms if joint_terms.active else None
+        law = task_law(robot, "resolved_acceleration", compiled)
+        self._law = None if law is None else DampedLaw(law, self.rows, self.epsilon, self.max_damping)
+        q_rest = np.zeros(self.n) if self.q_rest is None else self.q_rest
+        self._gains = np.concatenate([embedded_gain(self.Kp, self.rows), embedded_gain(self.Kv, self.rows),
+                                      [self.null_damping, self.posture_gain, float(self._redundant)],
+                                      row_mask(self.rows), q_rest])
+        self._gains.setflags(write=False)
+
+    @property
+    def compiled(self) -> bool:
+        """True when a tick is one call of the model's compiled law."""
+        return self._law is not None
 
     def command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:
+        if self._law is None:
+            return self.numpy_command(q, qd, ref)
+        d = self._task(ref)
+        return self._law(q, qd, flat_pose(d.pose), d.twist, d.accel, self._gains)
+
+    def numpy_command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:
+        """The same law on the NumPy path (the model's fused terms, controllers.se3 and
+        controllers.linalg), whether or not the compiled law is used."""
         d = self._task(ref)
         M, C, G, J, Jd, g = self._terms(q, qd)
         e = pose_error(d.pose, g)

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from .base import Controller, ControllerError, Reference, RobotModel, compact_gain, default_task_rows, gain_matrix, gain_times, model_evaluator
+from .compiled_task import DampedLaw, embedded_gain, flat_pose, row_mask, task_law
 from .linalg import damped_gram_inverse
 from .se3 import adjoint, body_to_tip_world, error_twist, se3_inverse, se3_log, spatial_to_tip_world
 
@@ -39,6 +40,10 @@ class WorkspaceVelocity(Controller):
     whose linear part is the velocity of the body point at the base origin) or "body"
     (Kp xi^b in tip axes). The feed-forward twist is the same rigid motion in every frame.
     "spatial" and "body" need all six rows. Output: joint velocities [rad/s].
+
+    compiled: on a model from ``generator.load``, a tick is one call of the model's compiled law
+    (:mod:`controllers.compiled_task`); None (default) uses it when available, False always takes
+    the NumPy path, True requires it.
     """
 
     output = "velocity"
@@ -47,7 +52,7 @@ class WorkspaceVelocity(Controller):
     def __init__(self, robot: RobotModel, Kp: float | Sequence[float] | np.ndarray,
                  rows: Sequence[int] | None = None, posture_gain: float = 0.0,
                  q_rest: Sequence[float] | None = None, epsilon: float = 0.05, max_damping: float = 0.05,
-                 frame: str = "tip"):
+                 frame: str = "tip", compiled: bool | None = None):
         super().__init__(robot)
         self.rows = tuple(default_task_rows(robot) if rows is None else rows)
         if not self.rows or len(set(self.rows)) != len(self.rows) or any(r not in range(6) for r in self.rows):
@@ -73,6 +78,18 @@ class WorkspaceVelocity(Controller):
         self._all_rows = self.rows == (0, 1, 2, 3, 4, 5)
         self._orientation = any(r >= 3 for r in self.rows)
         self._terms = model_evaluator(robot, ("J", "fk"))
+        law = task_law(robot, "workspace_velocity", compiled)
+        self._law = None if law is None else DampedLaw(law, self.rows, self.epsilon, self.max_damping)
+        q_rest = np.zeros(self.n) if self.q_rest is None else self.q_rest
+        self._gains = np.concatenate([embedded_gain(self.Kp, self.rows),
+                                      [self.posture_gain, FRAMES.index(frame), float(self._orientation)],
+                                      row_mask(self.rows), q_rest])
+        self._gains.setflags(write=False)
+
+    @property
+    def compiled(self) -> bool:
+        """True when a tick is one call of the model's compiled law."""
+        return self._law is not None
 
     def error_twist(self, g: np.ndarray, g_desired: np.ndarray) -> np.ndarray:
         """xi = blockdiag(R, R) log(g^-1 g_d)^vee: the error as a [pdot; w] twist at the tip, base axes.
@@ -88,6 +105,14 @@ class WorkspaceVelocity(Controller):
         return error_twist(g, g_desired)
 
     def command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:
+        if self._law is None:
+            return self.numpy_command(q, qd, ref)
+        d = self._task(ref)
+        return self._law(q, flat_pose(d.pose), d.twist, self._gains)
+
+    def numpy_command(self, q: np.ndarray, qd: np.ndarray, ref: Reference) -> np.ndarray:
+        """The same law on the NumPy path (the model's fused terms, controllers.se3 and
+        controllers.linalg), whether or not the compiled law is used."""
         d = self._task(ref)
         J, g = self._terms(q, qd)
         xi = self.error_twist(g, d.pose)
