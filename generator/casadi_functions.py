@@ -176,6 +176,9 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
         env[kin.q[i]] = q[i]
         env[kin.qd[i]] = qd[i]
         env[dyn.qdd[i]] = qdd[i]
+    rhs = ca.SX.sym("rhs", len(dyn.rhs))
+    for i, sym in enumerate(dyn.rhs):
+        env[sym] = rhs[i]
     mat = translate_program(dyn, env)
     M, C, G = mat(dyn.M), mat(dyn.C), mat(dyn.G)
     J, Jdot, fk = mat(kin.J), mat(kin.Jdot), mat(kin.fk)
@@ -187,8 +190,11 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
     # armature and friction (joint_law.py, the one definition).
     bias = mat(dyn.rigid_bias)
     tau_id = joint_law.inverse_dynamics(mat(dyn.rigid_tau), qdd, qd, armature, viscous, coulomb, ca.sign)
-    qdd_fd = _cholesky_solve(M + ca.diag(armature),
-                             joint_law.forward_dynamics_rhs(tau, bias, qd, viscous, coulomb, ca.sign))
+    b_fd = joint_law.forward_dynamics_rhs(tau, bias, qd, viscous, coulomb, ca.sign)
+    qdd_fd = _cholesky_solve(M + ca.diag(armature), b_fd)
+    if dyn.qdd_articulated is not None:
+        qdd_aba = ca.substitute(mat(dyn.qdd_articulated), rhs, b_fd)
+        qdd_fd = _fewest_operations([q, qd, tau], [qdd_fd, qdd_aba])
     outputs: dict[str, tuple[ca.SX, ...]] = {
         "fk": (fk,), "J": (J_fewest,), "Jdot": (Jdot,), "M": (M,), "C": (C,), "G": (G,),
         "bias": (bias,), "inverse_dynamics": (tau_id,), "forward_dynamics": (qdd_fd,),

@@ -47,7 +47,7 @@ from .parameters import LINK_PARAMETERS, link_parameters
 from .program import Program, ProgramBuilder
 from .recursions import Inertia, JointStep, Transform, cross, dot, force_cross, motion_cross
 from .recursions import bind_symmetric as _sym
-from .recursions import gravity_torques, mass_matrix, mm, newton_euler
+from .recursions import articulated_forward, gravity_torques, mass_matrix, mm, newton_euler
 from .transforms import Step, quarter_turns, steps_matrix
 
 Mat = sp.ImmutableMatrix
@@ -376,6 +376,9 @@ class Dynamics:
     M_shared: Mat                 # M again, as S_i . Ic_j S_j over the base-frame composite
                                   # bodies of C: cheaper where C is computed anyway (all)
     G_shared: Mat                 # G again, as -S_i . [hc_i x g; mc_i g] over those bodies (all)
+    rhs: tuple[sp.Symbol, ...] = ()   # the right-hand side b of (M + diag(armature)) qdd = b
+    qdd_articulated: Mat | None = None  # that qdd by articulated bodies (O(n)), over rhs;
+                                        # numeric derivations only
 
 
 @dataclass(frozen=True)
@@ -506,6 +509,15 @@ def _christoffel(kin: Kinematics, comp: list[Inertia], dcomp: list[Inertia],
     return C, M
 
 
+# Forward dynamics by articulated bodies (O(n)) is derived from this many joints on; the emitter
+# keeps it where it takes fewer operations than the L D L^T solve of M (O(n^3)). Measured on
+# the synthetic chains of bench/scaling.py: the solve is cheaper up to 10 joints (chain8 1678
+# against 1958 operations, chain10 2505 against 2618), the articulated bodies from 11 (2985
+# against 2934; chain20 9548 against 5918). Below the threshold it is not derived at all, so
+# that the 6- and 7-joint arms keep their derivation time.
+ARTICULATED_MIN_JOINTS = 9
+
+
 def joint_steps(kin: Kinematics, pf: _ParamFactory, b: ProgramBuilder) -> list[JointStep]:
     """The transforms from joint frame k-1 (the base for k = 0) to joint frame k.
 
@@ -606,10 +618,16 @@ def dynamics(kin: Kinematics, standard_parameters: bool = False) -> Dynamics:
     tau = newton_euler(steps, bodies, kin.qd, qdd, g, b)
     bias = newton_euler(steps, bodies, kin.qd, (sp.Integer(0),) * n, g, b)
     params = Parameters(kin.parameters.symbolic or standard_parameters, tuple(pf.values.items()))
+    rhs: tuple[sp.Symbol, ...] = ()
+    qdd_articulated = None
+    if not params.symbolic and n >= ARTICULATED_MIN_JOINTS:
+        rhs = tuple(sp.Symbol(f"rhs{i + 1}", real=True) for i in range(n))
+        armature = [exact(j.armature) for j in kin.chain.joints]
+        qdd_articulated = Mat(articulated_forward(steps, bodies, armature, rhs, b))
     return Dynamics(kin, params, b.freeze(), Mat(M), Mat(C), Mat(G),
                     tuple(w.com for w in world), tuple(w.kinetic for w in world),
                     tuple(w.potential for w in world), Mat(g), qdd, Mat(tau), Mat(bias), Mat(M_shared),
-                    Mat(G_shared))
+                    Mat(G_shared), rhs, qdd_articulated)
 
 
 def _gravity(chain: Chain, pf: _ParamFactory) -> sp.Matrix:

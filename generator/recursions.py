@@ -389,3 +389,101 @@ def _gravity_torque(s: sp.Matrix, m: sp.Expr, h: sp.Matrix, a: sp.Matrix, b: Pro
     """s . [h x a; m a]: the torque that holds first moment h and mass m against acceleration a."""
     return b.let(sp.expand(dot(s[:3, 0], cross(h, a)) + m * dot(s[3:, 0], a)))
 
+
+
+# ---------------------------------------------------------------------------------------------
+# Articulated bodies: qdd = (M + diag(armature))^-1 rhs without forming M.
+
+
+def spatial_matrix(body: Inertia) -> sp.Matrix:
+    """The 6x6 symmetric matrix of a rigid body's inertia, [n; f] = I [w; v]."""
+    h = body.h
+    hx = sp.Matrix([[0, -h[2], h[1]], [h[2], 0, -h[0]], [-h[1], h[0], 0]])
+    return sp.Matrix(sp.BlockMatrix([[body.Ibar, hx], [hx.T, body.m * sp.eye(3)]]))
+
+
+def _skew(r: sp.Matrix) -> sp.Matrix:
+    return sp.Matrix([[0, -r[2], r[1]], [r[2], 0, -r[0]], [-r[1], r[0], 0]])
+
+
+def _blocks(A: sp.Matrix, B: sp.Matrix, C: sp.Matrix) -> sp.Matrix:
+    return sp.Matrix(sp.BlockMatrix([[A, B], [B.T, C]]))
+
+
+def articulated_to_parent(T: Transform, I: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
+    """X^T I X: a symmetric 6x6 inertia [[A, B], [B^T, C]] in child coordinates, about the
+    parent's origin in its axes (not of a rigid body's form: an articulated inertia). Rotated
+    first, A' = R A R^T, B' = R B R^T, C' = R C R^T; then shifted by r: B'' = B' + [r] C',
+    A'' = A' - B' [r] + [r] B''^T."""
+    A, B, C = I[:3, :3], I[:3, 3:], I[3:, 3:]
+    if not _is_identity(T.R):
+        A, C = _rotate_inertia(T.R, A, b), _rotate_inertia(T.R, C, b)
+        B = b.let_matrix(mm(b.let_matrix(mm(T.R, B)), T.R.T))
+    if _is_zero(T.r):
+        return _blocks(A, B, C)
+    rx = _skew(T.r)
+    B2 = b.let_matrix((B + mm(rx, C)).applyfunc(sp.expand))
+    A2 = bind_symmetric(b, A - mm(B, rx) + mm(rx, B2.T))
+    return _blocks(A2, B2, C)
+
+
+def _unit_index(s: sp.Matrix) -> int | None:
+    """k when s is the unit vector e_k."""
+    nz = [k for k in range(len(s)) if s[k] != 0]
+    return nz[0] if len(nz) == 1 and s[nz[0]] == 1 else None
+
+
+@dataclass(frozen=True)
+class _Articulated:
+    """Joint k's articulated-body terms: U = I^A s, Ud = U / D, 1/D, u = rhs - s^T p^A."""
+
+    Ud: sp.Matrix
+    inv_d: sp.Expr
+    u: sp.Expr
+
+
+def _articulated_step(IA: sp.Matrix, pA: sp.Matrix, s: sp.Matrix, armature: sp.Expr, rhs: sp.Expr,
+                      b: ProgramBuilder) -> tuple[_Articulated, sp.Matrix, sp.Matrix]:
+    """The joint's terms and what the parent receives: I^a = I^A - U U^T / D and
+    p^a = p^A + Ud u (in the joint's frame). Without armature, I^a s = 0 exactly: for an
+    axis-aligned s its row and column are zero and Ud_k = 1."""
+    U = mm(IA, s)
+    inv_d = b.let(1 / b.let(dot(s, U) + armature))
+    k = _unit_index(s) if armature == 0 else None
+    Ud = b.let_matrix(U * inv_d)
+    if k is not None:
+        Ud[k] = sp.Integer(1)
+    u = b.let(rhs - dot(s, pA))
+    Ia = sp.zeros(6, 6)
+    for i in range(6):
+        for j in range(i, 6):
+            if k in (i, j):
+                continue
+            Ia[i, j] = Ia[j, i] = b.let(IA[i, j] - U[i] * Ud[j])
+    pa = b.let_matrix(pA + Ud * u)
+    return _Articulated(Ud, inv_d, u), Ia, pa
+
+
+def articulated_forward(steps: list[JointStep], bodies: list[Inertia], armature: list[sp.Expr],
+                        rhs: tuple[sp.Expr, ...], b: ProgramBuilder) -> sp.Matrix:
+    """qdd (n x 1) with (M + diag(armature)) qdd = rhs, by articulated bodies at rest
+    (Featherstone 2008, 7.3, with zero velocity and gravity: M^-1 rhs in O(n))."""
+    n = len(bodies)
+    terms: list[_Articulated] = [None] * n  # type: ignore[list-item]
+    IA, pA = spatial_matrix(bodies[n - 1]), sp.zeros(6, 1)
+    for k in reversed(range(n)):
+        terms[k], Ia, pa = _articulated_step(IA, pA, steps[k].s, armature[k], rhs[k], b)
+        if k == 0:
+            break
+        step = steps[k]
+        Ip = articulated_to_parent(step.fixed, articulated_to_parent(step.motion, Ia, b), b)
+        IA = (spatial_matrix(bodies[k - 1]) + Ip).applyfunc(b.let)
+        pA = step.force_to_parent(pa, b)
+    qdd = [sp.Integer(0)] * n
+    a = sp.zeros(6, 1)
+    for k in range(n):
+        a = steps[k].motion_to_child(a, b)
+        t = terms[k]
+        qdd[k] = b.let(t.u * t.inv_d - dot(t.Ud, a))
+        a = a + steps[k].s * qdd[k]
+    return sp.Matrix(qdd)
