@@ -410,6 +410,65 @@ def _blocks(A: sp.Matrix, B: sp.Matrix, C: sp.Matrix) -> sp.Matrix:
     return sp.Matrix(sp.BlockMatrix([[A, B], [B.T, C]]))
 
 
+@dataclass(frozen=True)
+class _Planar:
+    """A rotation about the coordinate axis e_k by (c, s): R e_i = c e_i + s e_j,
+    R e_j = -s e_i + c e_j for the other two axes i < j; the double-angle terms bound."""
+
+    k: int
+    i: int
+    j: int
+    c: sp.Expr
+    s: sp.Expr
+    ss: sp.Expr     # s^2
+    cs: sp.Expr     # c s
+    s2: sp.Expr     # sin of the double angle, 2 c s
+    c2: sp.Expr     # cos of the double angle, 1 - 2 s^2
+
+
+def _planar(R: sp.Matrix, b: ProgramBuilder) -> _Planar | None:
+    k = _fixed_axis(R)
+    if k is None:
+        return None
+    i, j = (x for x in range(3) if x != k)
+    c, s = R[i, i], R[j, i]
+    if R[j, j] != c or R[i, j] != -s:
+        return None
+    ss, cs = b.let(s * s), b.let(c * s)
+    return _Planar(k, i, j, c, s, ss, cs, b.let(2 * cs), b.let(1 - 2 * ss))
+
+
+def _planar_block(P: _Planar, p: sp.Expr, q: sp.Expr, r: sp.Expr, t: sp.Expr, b: ProgramBuilder
+                  ) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
+    """The 2x2 block [[p, q], [r, t]] (rows and columns i, j) of R B R^T. Its trace and its
+    antisymmetric part q - r are invariant; the symmetric traceless part turns by the double
+    angle: p' = p - s^2 (p - t) - c s (q + r), q' + r' = 2 c s (p - t) + cos(2 angle) (q + r)."""
+    delta = b.let(p - t)
+    if q == r:
+        p2 = b.let(p - P.ss * delta - P.s2 * q)
+        q2 = b.let(P.cs * delta + P.c2 * q)
+        return p2, q2, q2, b.let(p + t - p2)
+    sigma = b.let(q + r)
+    p2 = b.let(p - P.ss * delta - P.cs * sigma)
+    sigma2 = b.let(P.s2 * delta + P.c2 * sigma)
+    q2 = b.let(sp.Mul(sp.Rational(1, 2), b.let(sigma2 + q - r), evaluate=False))
+    return p2, q2, b.let(sigma2 - q2), b.let(p + t - p2)
+
+
+def _rotate_planar(P: _Planar, B: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
+    """R B R^T for a 3x3 B (symmetric or not) and a rotation about a coordinate axis."""
+    i, j, k, c, s = P.i, P.j, P.k, P.c, P.s
+    out = sp.zeros(3, 3)
+    out[i, i], out[i, j], out[j, i], out[j, j] = _planar_block(P, B[i, i], B[i, j], B[j, i], B[j, j], b)
+    out[i, k], out[j, k] = b.let(c * B[i, k] - s * B[j, k]), b.let(s * B[i, k] + c * B[j, k])
+    if B[k, i] == B[i, k] and B[k, j] == B[j, k]:
+        out[k, i], out[k, j] = out[i, k], out[j, k]
+    else:
+        out[k, i], out[k, j] = b.let(c * B[k, i] - s * B[k, j]), b.let(s * B[k, i] + c * B[k, j])
+    out[k, k] = B[k, k]
+    return out
+
+
 def articulated_to_parent(T: Transform, I: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
     """X^T I X: a symmetric 6x6 inertia [[A, B], [B^T, C]] in child coordinates, about the
     parent's origin in its axes (not of a rigid body's form: an articulated inertia). Rotated
@@ -417,14 +476,37 @@ def articulated_to_parent(T: Transform, I: sp.Matrix, b: ProgramBuilder) -> sp.M
     A'' = A' - B' [r] + [r] B''^T."""
     A, B, C = I[:3, :3], I[:3, 3:], I[3:, 3:]
     if not _is_identity(T.R):
-        A, C = _rotate_inertia(T.R, A, b), _rotate_inertia(T.R, C, b)
-        B = b.let_matrix(mm(b.let_matrix(mm(T.R, B)), T.R.T))
+        P = _planar(T.R, b)
+        if P is not None:
+            A, B, C = (_rotate_planar(P, X, b) for X in (A, B, C))
+        else:
+            A, C = _rotate_inertia(T.R, A, b), _rotate_inertia(T.R, C, b)
+            B = b.let_matrix(mm(b.let_matrix(mm(T.R, B)), T.R.T))
     if _is_zero(T.r):
         return _blocks(A, B, C)
     rx = _skew(T.r)
     B2 = b.let_matrix((B + mm(rx, C)).applyfunc(sp.expand))
     A2 = bind_symmetric(b, A - mm(B, rx) + mm(rx, B2.T))
     return _blocks(A2, B2, C)
+
+
+def _articulated_through(step: JointStep, I: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
+    """An articulated inertia in joint frame k, about frame k-1's origin in its axes.
+
+    The part of the fixed translation along a revolute joint's (axis-aligned) axis commutes
+    with the joint's rotation: applied first, where the inertia's row and column of the axis
+    are still zero (no armature), it is a cheap shift, and what is left of the translation is
+    often along one axis only (standard DH: d first, then a)."""
+    fixed, motion = step.fixed, step.motion
+    axis = step.s[:3, 0]
+    if not _is_identity(motion.R) and _unit_index(axis) is not None and not _is_zero(fixed.r):
+        along = mm(fixed.R, axis)                   # the axis in frame k-1
+        if sum(1 for x in along if x != 0) == 1:    # along a coordinate axis (+ or -)
+            lam = dot(fixed.r, along)
+            if lam != 0:
+                I = articulated_to_parent(Transform(sp.eye(3), axis * lam), I, b)
+                fixed = Transform(fixed.R, fixed.r - along * lam)
+    return articulated_to_parent(fixed, articulated_to_parent(motion, I, b), b)
 
 
 def _unit_index(s: sp.Matrix) -> int | None:
@@ -476,7 +558,7 @@ def articulated_forward(steps: list[JointStep], bodies: list[Inertia], armature:
         if k == 0:
             break
         step = steps[k]
-        Ip = articulated_to_parent(step.fixed, articulated_to_parent(step.motion, Ia, b), b)
+        Ip = _articulated_through(step, Ia, b)
         IA = (spatial_matrix(bodies[k - 1]) + Ip).applyfunc(b.let)
         pA = step.force_to_parent(pa, b)
     qdd = [sp.Integer(0)] * n
