@@ -511,10 +511,10 @@ def _christoffel(kin: Kinematics, comp: list[Inertia], dcomp: list[Inertia],
 
 # Forward dynamics by articulated bodies (O(n)) is derived from this many joints on; the emitter
 # keeps it where it takes fewer operations than the L D L^T solve of M (O(n^3)). Measured on
-# the synthetic chains of bench/scaling.py: the solve is cheaper up to 10 joints (chain8 1678
-# against 1958 operations, chain10 2505 against 2618), the articulated bodies from 11 (2985
-# against 2934; chain20 9548 against 5918). Below the threshold it is not derived at all, so
-# that the 6- and 7-joint arms keep their derivation time.
+# the synthetic chains of bench/scaling.py (articulated bodies against the solve): chain8 1842
+# against 1678 operations, chain9 2116 against 2073, chain10 2468 against 2505, chain20 5597
+# against 9548; on the 6- and 7-joint arms the solve is cheaper by 6-12 %. Below the threshold
+# it is not derived at all, so that those arms keep their derivation time.
 ARTICULATED_MIN_JOINTS = 9
 
 
