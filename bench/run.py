@@ -2,6 +2,7 @@
 
     python bench/run.py [ROBOT ...] [--repeats N] [--quick] [--no-native-pinocchio]
                         [--no-generation] [--flags] [--json FILE]
+                        [--no-load] [--no-batch-scale] [--no-scaling]
 
 For each robot (default: panda sawyer baxter_left ur5) it prints, side by side in one process:
   * the median time of one call from Python of each generated function and of the Pinocchio
@@ -15,7 +16,10 @@ For each robot (default: panda sawyer baxter_left ur5) it prints, side by side i
   * the strongest peer of generated code, Pinocchio-CasADi (bench/peer.py: Pinocchio's
     algorithms on casadi::SX, built here once; skipped with a message when the headers are
     missing): operation counts and native times of M, C, G, J, Jdot, inverse and forward dynamics;
-and the machine it ran on. Every time is the median over repeated runs.
+and the machine it ran on. Every time is the median over repeated runs. Then, each from its own
+script in a fresh process (skipped by --quick): the load time in a fresh process beside
+Pinocchio's (bench/load.py), the 100,000-state batch with and without out= (bench/batch.py), and
+the synthetic chains of 2 to 20 joints with fitted growth exponents (bench/scaling.py).
 
 Pinocchio and example-robot-data are test dependencies (pip install -e .[test]); nothing is
 installed by this script. Native Pinocchio also needs Eigen's headers (pip install cmeel-eigen).
@@ -714,6 +718,26 @@ def flags_report(robot: str, variants: list[dict[str, Any]]) -> str:
                    "py:all", "diff"], rows) + "\n")
 
 
+def print_sections(args: argparse.Namespace) -> None:
+    """The issue-11 sections kept in their own scripts, each run in a fresh process and printed
+    after the tables: load time (bench/load.py), the 100,000-state batch (bench/batch.py) and
+    the synthetic chains of 2 to 20 joints with fitted exponents (bench/scaling.py)."""
+    robot = args.robots[0]
+    urdf_robot = "sawyer" if "sawyer" in args.robots else robot     # Pinocchio reads its URDF
+    sections = [("load time in a fresh process", not args.no_load, ["load.py", urdf_robot]),
+                ("batch at 100,000 states", not args.no_batch_scale, ["batch.py", robot]),
+                ("synthetic chains of 2 to 20 joints", not args.no_scaling,
+                 ["scaling.py", "--repeats", "9"])]
+    for title, wanted, cmd in sections:
+        if not wanted:
+            continue
+        print(f"\n## {title} (bench/{cmd[0]})", flush=True)
+        out = subprocess.run([sys.executable, str(BENCH / cmd[0]), *cmd[1:]], capture_output=True,
+                             text=True, timeout=3600)
+        print(out.stdout.rstrip() if out.returncode == 0 else
+              f"  failed (exit {out.returncode}): {out.stderr.strip().splitlines()[-1:]}", flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("robots", nargs="*", default=DEFAULT_ROBOTS)
@@ -735,6 +759,12 @@ def main(argv: list[str] | None = None) -> int:
                         help="time Python calls by wall clock (default: the thread's CPU time, "
                              "which other load on the machine does not inflate)")
     parser.add_argument("--json", type=Path, help="also write the results as JSON")
+    parser.add_argument("--no-load", action="store_true",
+                        help="skip the fresh-process load time (bench/load.py)")
+    parser.add_argument("--no-batch-scale", action="store_true",
+                        help="skip the 100,000-state batch (bench/batch.py)")
+    parser.add_argument("--no-scaling", action="store_true",
+                        help="skip the synthetic chains of 2 to 20 joints (bench/scaling.py)")
     parser.add_argument("--batch-worker", metavar="ROBOT", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.batch_worker:
@@ -751,6 +781,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.quick:
         args.repeats, args.target, args.native_repeats, args.native_rounds = 9, 0.002, 301, 1
         args.batch_repeats, args.no_generation = 3, True
+        args.no_load = args.no_batch_scale = args.no_scaling = True
     info = machine()
     load_start = os.getloadavg()
     pin_exe, pin_note = None, "--no-native-pinocchio"
@@ -767,6 +798,7 @@ def main(argv: list[str] | None = None) -> int:
     if variants:
         text += "\n" + flags_report(args.robots[0], variants)
     print(text)
+    print_sections(args)
     if args.json:
         args.json.write_text(json.dumps({"machine": info, "robots": [r.__dict__ | {
             "rows": [row.__dict__ for row in r.rows]} for r in results], "flags": variants},
