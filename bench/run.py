@@ -390,19 +390,27 @@ def time_generation(robot: str) -> dict[str, float]:
     return {"total": total, **timings}
 
 
-def bench_peer(res: RobotResult, oracle: Any, states: list, exe: Path, rounds: int,
-               repeats: int) -> list[dict[str, float]]:
-    """Operation counts, agreement and native times (one dict per round) of the
-    Pinocchio-CasADi peer (bench/peer.py) on the oracle's model."""
+def peer_native(oracle: Any, states: list, exe: Path, rounds: int, repeats: int
+                ) -> tuple[dict[str, int], float, list[dict[str, float]]]:
+    """(operation counts, deviation from Python Pinocchio, native seconds per call of each
+    quantity, one dict per round) of the Pinocchio-CasADi peer (bench/peer.py) on the oracle's
+    model, compiled with our builds' flags and timed by bench/harness.c."""
     from generator.casadi_functions import count_operations
-    functions, res.peer_ops, res.peer_deviation = peer.peer_results(
-        exe, oracle, states, write_pin_model, count_operations)
+    functions, ops, deviation = peer.peer_results(exe, oracle, states, write_pin_model, count_operations)
     with tempfile.TemporaryDirectory() as tmp:
         lib = peer.peer_library(functions, Path(tmp), compiler(), cflags())
         out = []
         for _ in range(rounds):
             text = run([str(our_harness()), str(lib), "peer", str(repeats), *peer.QUANTITIES])
             out.append({line.split()[0]: float(line.split()[1]) * 1e-9 for line in text.splitlines()})
+    return ops, deviation, out
+
+
+def bench_peer(res: RobotResult, oracle: Any, states: list, exe: Path, rounds: int,
+               repeats: int) -> list[dict[str, float]]:
+    """Operation counts, agreement and native times (one dict per round) of the
+    Pinocchio-CasADi peer (bench/peer.py) on the oracle's model."""
+    res.peer_ops, res.peer_deviation, out = peer_native(oracle, states, exe, rounds, repeats)
     return out
 
 

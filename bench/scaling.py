@@ -1,6 +1,6 @@
 """Scaling benchmark: operations and call times of synthetic chains of n joints against Pinocchio.
 
-    python bench/scaling.py [--n 2,4,7,10,14,20] [--repeats N] [--no-time]
+    python bench/scaling.py [--n 2,4,7,10,14,20] [--repeats N] [--no-time] [--peer]
 
 Each chain is a standard-DH arm whose rows alternate alpha = pi/2 and alpha = 0 (parallel
 neighbours, as on UR-like arms) with generic link lengths, masses, centres of mass and
@@ -9,6 +9,9 @@ generates the robot into a temporary folder and prints the operation count of ea
 and, from Python, the median call time of ours and of Pinocchio's call for the same quantity
 (the oracle of tests/oracle.py, built independently from the same file). Last, the growth
 exponent p of a least-squares fit t ~ n^p over the measured n, for ops and for both call times.
+With --peer, also the Pinocchio-CasADi peer of bench/peer.py on every chain (Pinocchio's
+algorithms on casadi::SX, cse, compiled with our flags): its operation counts and the native
+times of both sides (bench/harness.c), as ratios ours / peer (issue 11's 0.8 target).
 """
 
 from __future__ import annotations
@@ -77,8 +80,27 @@ def exponent(ns: list[int], values: list[float]) -> float:
     return float(np.polyfit(np.log(ns), np.log(values), 1)[0])
 
 
-def measure(n: int, folder: Path, repeats: int, timed: bool) -> dict[str, tuple[int, float | None, float | None]]:
-    """{function: (operations, our call [s], Pinocchio's call [s])} of the n-joint chain."""
+def peer_ratios(model, path: Path, exe: Path) -> dict[str, tuple[float, float]]:
+    """{quantity: (ops ours / peer, native time ours / peer)} of one chain (bench/run.py's
+    harnesses; the peer checked against Python Pinocchio)."""
+    import run  # bench/run.py
+    from oracle import oracle_from_file
+    oracle = oracle_from_file(path)
+    rng = np.random.default_rng(7)
+    states = [tuple(rng.uniform(-1, 1, model.n) for _ in range(3)) for _ in range(64)]
+    ops, deviation, rounds = run.peer_native(oracle, states, exe, 3, 501)
+    if deviation > 1e-9:
+        raise RuntimeError(f"{model.name}: the peer deviates from Python Pinocchio by {deviation:.1e}")
+    peer_times = run.median_of_rounds(rounds)
+    ours = run.median_of_rounds([run.native_ours(model, list(ops), 501) for _ in range(3)])
+    own_ops = model.operations()
+    return {k: (own_ops[k] / ops[k], ours[k] / peer_times[k]) for k in ops}
+
+
+def measure(n: int, folder: Path, repeats: int, timed: bool, peer_exe: Path | None = None
+            ) -> dict[str, tuple[int, float | None, float | None]]:
+    """{function: (operations, our call [s], Pinocchio's call [s])} of the n-joint chain; with
+    peer_exe, also {"peer": {quantity: (ops ratio, native time ratio)}}."""
     path = folder / f"chain{n}.yaml"
     path.write_text(chain_yaml(n))
     t = time.perf_counter()
@@ -101,6 +123,8 @@ def measure(n: int, folder: Path, repeats: int, timed: bool) -> dict[str, tuple[
                                repeats)
             theirs = median_call(PIN[name], env, repeats)
         out[name] = (ops[name], ours, theirs)
+    if peer_exe is not None:
+        out["peer"] = peer_ratios(model, path, peer_exe)  # type: ignore[assignment]
     return out
 
 
@@ -109,6 +133,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--n", default="2,4,7,10,14,20", help="joint counts, comma-separated")
     parser.add_argument("--repeats", type=int, default=15)
     parser.add_argument("--no-time", action="store_true", help="operation counts only")
+    parser.add_argument("--peer", action="store_true",
+                        help="also the Pinocchio-CasADi peer: ops and native time ratios")
     args = parser.parse_args(argv)
     ns = [int(x) for x in args.n.split(",")]
     timed = not args.no_time
@@ -118,8 +144,14 @@ def main(argv: list[str] | None = None) -> int:
         except ImportError:
             print("timing needs pin (pip install -e '.[test]'); use --no-time", file=sys.stderr)
             return 2
+    peer_exe = None
+    if args.peer:
+        import run  # bench/run.py
+        peer_exe, note = run.peer.peer_generator(run.pin_prefix(), run.compile_cached, run.cache_dir())
+        if peer_exe is None:
+            print(f"Pinocchio-CasADi peer skipped: {note}", file=sys.stderr)
     with tempfile.TemporaryDirectory() as tmp:
-        results = {n: measure(n, Path(tmp), args.repeats, timed) for n in ns}
+        results = {n: measure(n, Path(tmp), args.repeats, timed, peer_exe) for n in ns}
     head = f"{'function':17s}" + "".join(f"{'n=' + str(n):>16s}" for n in ns) + "   exponent ops / ours / pin"
     print("ops | ours us | pin us (ratio ours/pin) per joint count; fitted exponents p of n^p\n" + head)
     for name in FUNCTIONS:
@@ -136,6 +168,14 @@ def main(argv: list[str] | None = None) -> int:
             line += f" / {exponent(ns, ours):.2f} / {exponent(ns, pins):.2f}"
             line += "\n" + f"{'  time ratio':17s}" + "".join(f"{a / b:>16.2f}" for a, b in zip(ours, pins))
         print(line)
+    if peer_exe is not None:
+        print("\nagainst Pinocchio-CasADi: ops ratio / native time ratio (ours / peer)")
+        print(f"{'function':17s}" + "".join(f"{'n=' + str(n):>16s}" for n in ns) + "   worst")
+        for name in FUNCTIONS:
+            pairs = [results[n]["peer"][name] for n in ns]  # type: ignore[index]
+            worst = max(max(p) for p in pairs)
+            print(f"{name:17s}" + "".join(f"{f'{a:.2f} / {b:.2f}':>16s}" for a, b in pairs)
+                  + f"   {worst:.2f}")
     return 0
 
 
