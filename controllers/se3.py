@@ -41,8 +41,10 @@ __all__ = [
 
 # Below this angle [rad] the series expansions replace the closed forms.
 _SMALL = 1e-6
-# Above pi minus this [rad] the rotation axis is taken from the symmetric part of R.
-_NEAR_PI = 1e-4
+# Above pi minus this [rad] the rotation axis is taken from the symmetric part of R. At 3 pi/4
+# both forms are accurate to about 1e-16: theta / sin(theta) * s loses eps / sin(theta) as the
+# angle nears pi (1e-12 at pi - 1e-4), the symmetric part loses eps / (1 - cos(theta)) near 0.
+_NEAR_PI = math.pi / 4
 
 
 def hat(w: np.ndarray) -> np.ndarray:

@@ -28,7 +28,7 @@ The damping lam2 is an input: the controller passes 0, and each function also re
 J_S J_S^T; when the bound fails the controller computes lam2 from the smallest eigenvalue of
 J_S J_S^T and calls again. The SE(3)
 error follows controllers/se3.py branch for branch (series below 1e-6 rad, the axis from the
-symmetric part above pi - 1e-4), with CasADi's if_else (no branch taken leaks a NaN).
+symmetric part above 3 pi/4), with CasADi's if_else (no branch taken leaks a NaN).
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ from . import joint_law
 
 # The thresholds of controllers/se3.py (_SMALL, _NEAR_PI) [rad].
 SMALL = 1e-6
-NEAR_PI = 1e-4
+NEAR_PI = math.pi / 4
 
 
 def _rotation_log(E: list[list[ca.SX]], sx: ca.SX, sy: ca.SX, sz: ca.SX, cos_theta: ca.SX) -> ca.SX:

@@ -27,15 +27,12 @@ from generator import task_space
 
 # Differences relative to the largest output. Observed worst: 8.7e-13 (puma560, sawyer 4.3e-13).
 RTOL = 1.5e-12
-# Just below pi - 1e-4 both paths take the rotation vector as theta / sin(theta) * s with
-# sin(theta) ~ 1e-4, which carries a relative error eps / sin(theta) ~ 1e-12 on either path
-# (then times Kp up to 500): observed 3.2e-12 there.
-RTOL_NEAR_PI = 1e-11
 
 # Rotation angles [rad] of the desired pose relative to the current one: every branch of the
-# SE(3) log (series below 1e-6, axis from the symmetric part above pi - 1e-4) and its edges.
-ANGLES = (0.0, 1e-12, 1e-7, 1e-6 - 1e-12, 1e-6 + 1e-12, 1e-3, 0.5, 2.0, 3.0, math.pi - 1e-3,
-          math.pi - 1e-4 - 1e-10, math.pi - 1e-4 + 1e-10, math.pi - 1e-7, math.pi - 1e-10)
+# SE(3) log (series below 1e-6, axis from the symmetric part above 3 pi/4) and its edges.
+ANGLES = (0.0, 1e-12, 1e-7, 1e-6 - 1e-12, 1e-6 + 1e-12, 1e-3, 0.5, 2.0,
+          0.75 * math.pi - 1e-10, 0.75 * math.pi + 1e-10, 3.0, math.pi - 1e-3,
+          math.pi - 1e-4, math.pi - 1e-7, math.pi - 1e-10)
 
 
 def _close(a: np.ndarray, b: np.ndarray, what: str, rtol: float = RTOL) -> None:
@@ -100,9 +97,8 @@ def test_compiled_laws_agree_with_the_numpy_path_at_random_states(models, robot_
         q, qd = rng.uniform(-2.5, 2.5, robot.n), rng.normal(0.0, 1.0, robot.n)
         angle = ANGLES[trial % len(ANGLES)]
         ref = _reference(robot, q, angle, rng)
-        rtol = RTOL_NEAR_PI if math.pi - 1e-3 < angle < math.pi - 1e-4 else RTOL
         for fast, slow in _pairs(robot, rng, trial % 3, rows):
-            _close(fast.command(q, qd, ref), slow.command(q, qd, ref), f"{type(fast).__name__} trial {trial}", rtol)
+            _close(fast.command(q, qd, ref), slow.command(q, qd, ref), f"{type(fast).__name__} trial {trial}", RTOL)
 
 
 def _lambda_min(robot, q: np.ndarray) -> float:
@@ -179,9 +175,7 @@ def test_se3_error_expressions_match_se3_near_angle_0_and_pi():
             xi = np.array(f_twist(g.ravel(), gd.ravel())).ravel()
             xi_b = np.array(f_body(g.ravel(), gd.ravel())).ravel()
             assert np.all(np.isfinite(e)) and np.all(np.isfinite(xi)) and np.all(np.isfinite(xi_b)), angle
-            # below pi - 1e-4 the rotation vector is theta / sin(theta) * s on both sides: error ~ eps / sin(theta)
-            exact = 1e-13 if not math.pi / 2 < angle < math.pi - 1e-4 else max(1e-13, 1e-15 / math.sin(angle))
-            np.testing.assert_allclose(so3_exp(e[3:]), gd[:3, :3] @ R.T, rtol=0, atol=exact, err_msg=f"angle {angle}")
+            np.testing.assert_allclose(so3_exp(e[3:]), gd[:3, :3] @ R.T, rtol=0, atol=1e-13, err_msg=f"angle {angle}")
             assert abs(np.linalg.norm(e[3:]) - angle) < 1e-9
             if angle == math.pi:     # either of the two opposite rotation vectors is valid
                 continue
@@ -189,7 +183,7 @@ def test_se3_error_expressions_match_se3_near_angle_0_and_pi():
             np.testing.assert_allclose(e, pose_error(gd, g), rtol=0, atol=2e-15, err_msg=f"angle {angle}")
             np.testing.assert_allclose(xi, error_twist(g, gd), rtol=0, atol=2e-15, err_msg=f"angle {angle}")
             # R^T R_d: a matrix product here and in NumPy, in different summation orders
-            np.testing.assert_allclose(xi_b, se3_log(se3_inverse(g) @ gd), rtol=0, atol=exact, err_msg=f"angle {angle}")
+            np.testing.assert_allclose(xi_b, se3_log(se3_inverse(g) @ gd), rtol=0, atol=1e-13, err_msg=f"angle {angle}")
 
 
 def test_models_that_are_not_generated_builds_take_the_numpy_path(sawyer):
