@@ -57,6 +57,7 @@ _FUNCTION_START = re.compile(r"^static int (casadi_f\d+)\(const casadi_real\*\* 
                              r"casadi_real\*\* res, casadi_int\* iw, casadi_real\* w, int mem\) \{\n",
                              re.MULTILINE)
 _INPUT_READ = re.compile(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
+_ARG = re.compile(r"\barg\b")
 
 
 def _null_guard(function: str, reads: list[tuple[int, int]]) -> str:
@@ -80,7 +81,9 @@ def _hoist_input_checks(source: str) -> str:
         end = source.index("\n}\n", start.end())
         body = source[start.end():end]
         reads = [(int(m.group(1)), int(m.group(2))) for m in _INPUT_READ.finditer(body)]
-        if not reads:
+        # only functions that use arg for nothing else: the entry test hands a function an array
+        # of just the inputs it reads (no slots past them, which MX code uses as scratch)
+        if not reads or len(_ARG.findall(body)) != 2 * len(reads):
             continue
         body = _INPUT_READ.sub(lambda m: f"arg[{m.group(1)}][{m.group(2)}]", body)
         lines = body.split("\n")

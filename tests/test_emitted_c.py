@@ -78,3 +78,16 @@ def test_rewriting_a_function_without_inputs_changes_nothing():
               "casadi_real* w, int mem) {\n  casadi_real a0;\n  a0=1.;\n  if (res[0]!=0) res[0][0]=a0;\n"
               "  return 0;\n}\n")
     assert emit._hoist_input_checks(source) == source
+
+
+def test_a_function_that_uses_arg_otherwise_is_left_alone():
+    """MX code passes arg's slots past the inputs as scratch (arg1 = arg + n_in): the entry test's
+    array of just the read inputs would be too short for it, so such a function keeps CasADi's
+    per-element tests."""
+    source = ("static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, "
+              "casadi_real* w, int mem) {\n  const casadi_real **arg1=arg+1;\n  casadi_real a0;\n"
+              "  a0=arg[0]? arg[0][2] : 0;\n  arg1[0]=w;\n  if (res[0]!=0) res[0][0]=a0;\n"
+              "  return 0;\n}\n")
+    assert emit._hoist_input_checks(source) == source
+    plain = source.replace("  const casadi_real **arg1=arg+1;\n", "").replace("  arg1[0]=w;\n", "")
+    assert "if (!arg[0])" in emit._hoist_input_checks(plain)
