@@ -62,13 +62,8 @@ def fresh(code: str, *args: str) -> dict[str, float]:
 def urdf_of(robot: str) -> Path | None:
     """The URDF file a robot's description reads, or None for DH robots."""
     import generator
-    chain = generator.read(robot)
-    source = Path(chain.source)
-    if source.suffix.lower() == ".urdf":
-        return source
-    from generator.robots import load_yaml
-    data = load_yaml(source)
-    return (source.parent / data["urdf"]).resolve() if isinstance(data.get("urdf"), str) else None
+    from generator.robots import urdf_file
+    return urdf_file(Path(generator.read(robot).source))
 
 
 def medians(runs: list[dict[str, float]]) -> dict[str, float]:

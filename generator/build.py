@@ -255,12 +255,9 @@ def input_hashes(chain: Chain, request: dict[str, Any]) -> dict[str, str]:
     source = Path(chain.source)
     if request.get("xacro") or source.suffix.lower() not in (".yaml", ".yml", ".urdf"):
         return {}
-    files = [source]
-    if source.suffix.lower() != ".urdf":
-        from .robots import load_yaml
-        data = load_yaml(source)
-        if isinstance(data.get("urdf"), str):
-            files.append((source.parent / data["urdf"]).resolve())
+    from .robots import urdf_file
+    urdf = urdf_file(source)
+    files = [source] + ([urdf] if urdf is not None and urdf != source else [])
     return {str(f): manifest_mod.file_hash(f) for f in files}
 
 

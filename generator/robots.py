@@ -157,6 +157,20 @@ def load_yaml(path: Path) -> dict[str, Any]:
     return data
 
 
+def urdf_file(description: Path) -> Path | None:
+    """The URDF file a description reads: the file itself (.urdf), the file a YAML's ``urdf:``
+    names (resolved next to the YAML), or None (a DH table, another format). Validation is
+    :func:`read`'s; a YAML that cannot be read raises DescriptionError as there."""
+    suffix = description.suffix.lower()
+    if suffix == ".urdf":
+        return description
+    if suffix in (".yaml", ".yml"):
+        urdf = load_yaml(description).get("urdf")
+        if isinstance(urdf, str):
+            return (description.parent / urdf).resolve()
+    return None
+
+
 def read(robot: str | Path, base: str | None = None, tip: str | None = None,
          check_dynamics: bool = True, inertia_check: str | None = None,
          package_paths: Mapping[str, str | Path] | None = None, xacro: bool = False) -> Chain:

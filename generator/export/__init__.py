@@ -201,15 +201,10 @@ def _licences(description: Path | None) -> dict[str, bytes]:
     that a .yaml names); a DH table states its source and licence in its own fields (info)."""
     if description is None or not description.is_file():
         return {}
-    folder = None
-    if description.suffix.lower() == ".urdf":
-        folder = description.parent
-    elif description.suffix.lower() in (".yaml", ".yml"):
-        from ..robots import load_yaml
-        urdf = load_yaml(description).get("urdf")
-        if isinstance(urdf, str):
-            folder = (description.parent / urdf).resolve().parent
-    if folder is None:
+    from ..robots import urdf_file
+    urdf = urdf_file(description)
+    if urdf is None:
         return {}
+    folder = urdf.parent
     paths = sorted(folder.glob("LICENSE*")) + sorted(folder.glob("SOURCE*"))
     return {f"LICENSES/{p.name}": p.read_bytes() for p in paths if p.is_file()}
