@@ -145,8 +145,9 @@ def task_specs(chain: Chain, prefix: str) -> dict[str, FunctionSpec]:
     (M,), (bias,), (J,), (Jdot,), (T,) = (core.outputs[k] for k in ("M", "bias", "J", "Jdot", "fk"))
     joints = chain.joints
     armature, viscous, coulomb = (ca.DM([getattr(j, k) for j in joints]) for k in ("armature", "viscous", "coulomb"))
+    dims = dimensions(n)
     sym = {name: ca.SX.sym(name, size) for name, size in (("pose", 16), ("twist", 6), ("accel", 6),
-                                                         ("ra_gains", 81 + n), ("wv_gains", 45 + n),
+                                                         ("ra_gains", dims["ra"]), ("wv_gains", dims["wv"]),
                                                          ("lam2", 1))}
     pose = _matrix(sym["pose"], 0, 4)
     twist, lam2 = sym["twist"], sym["lam2"][0]
@@ -188,6 +189,6 @@ def task_specs(chain: Chain, prefix: str) -> dict[str, FunctionSpec]:
     outputs = {"resolved_acceleration": (tau, frob2_ra, masked_gram(J, sym["ra_gains"][75:81])),
                "workspace_velocity": (qd_cmd, frob2_wv, masked_gram(J, sym["wv_gains"][39:45]))}
     symbols = {"q": q, "qd": qd, **sym}
-    return {d.name: make_spec(prefix, dimensions(n), d, [symbols[a.name] for a in d.inputs],
+    return {d.name: make_spec(prefix, dims, d, [symbols[a.name] for a in d.inputs],
                               tuple(ca.cse(ca.densify(y)) for y in outputs[d.name]))
             for d in group("task")}
