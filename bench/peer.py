@@ -30,6 +30,11 @@ INPUTS = {"M": "q", "C": "q qd", "G": "q", "J": "q", "Jdot": "q qd", "inverse_dy
           "forward_dynamics": "q qd tau"}
 
 
+# The Boost.MPL/Fusion limits Pinocchio's headers need (both Pinocchio harnesses of bench/).
+BOOST_DEFINES = ("-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
+                 "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12")
+
+
 def peer_generator(pin_prefix: Path | None, compile_cached: Callable[..., Path],
                    cache: Path) -> tuple[Path | None, str]:
     """(the compiled bench/pinocchio_casadi.cpp, "") or (None, why it cannot be built)."""
@@ -47,9 +52,7 @@ def peer_generator(pin_prefix: Path | None, compile_cached: Callable[..., Path],
     if shutil.which(cxx) is None:
         return None, f"C++ compiler {cxx!r} not found"
     # -O1: the program runs once per robot; Pinocchio's joint variant needs larger Boost limits.
-    cmd = [cxx, "-std=c++17", "-O1", "-w", "-DBOOST_MPL_LIMIT_LIST_SIZE=30",
-           "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30", "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
-           "-DBOOST_FUSION_INVOKE_MAX_ARITY=12", f"-I{pin_prefix / 'include'}", f"-I{eigen}",
+    cmd = [cxx, "-std=c++17", "-O1", "-w", *BOOST_DEFINES, f"-I{pin_prefix / 'include'}", f"-I{eigen}",
            f"-I{casadi_dir / 'include'}", f"-DBENCH_VERSIONS=\"pin{pin.__version__}-casadi{ca.__version__}\"",
            str(SOURCE)]
     libs = [f"-L{casadi_dir}", "-lcasadi", f"-Wl,-rpath,{casadi_dir}"]

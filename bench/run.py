@@ -182,9 +182,7 @@ def pin_native_harness() -> tuple[Path | None, str]:
     # Pinocchio's algorithms come from the wheel's own release build (explicit template
     # instantiations in libpinocchio_default); the harness itself is compiled with -O3.
     cmd = [cxx, "-O3", "-DNDEBUG", "-std=c++17", "-DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION",
-           f"-I{include}", f"-I{eigen}",
-           "-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
-           "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
+           f"-I{include}", f"-I{eigen}", *peer.BOOST_DEFINES,
            f"-DBENCH_PIN_VERSION=\"{pin.__version__}\"",  # keys the cached executable
            str(src)]
     libs = [f"-L{lib}", "-lpinocchio_default", f"-Wl,-rpath,{lib}"]
