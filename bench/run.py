@@ -297,6 +297,7 @@ class RobotResult:
     batch_single: dict[str, float] = field(default_factory=dict)
     peer_ops: dict[str, int] = field(default_factory=dict)     # Pinocchio-CasADi, cse
     peer_c: dict[str, float] = field(default_factory=dict)     # its native times [s]
+    peer_ours_c: dict[str, float] = field(default_factory=dict)  # ours, timed together with it
     peer_deviation: float | None = None
     peer_note: str = ""
 
@@ -388,28 +389,35 @@ def time_generation(robot: str) -> dict[str, float]:
     return {"total": total, **timings}
 
 
-def peer_native(oracle: Any, states: list, exe: Path, rounds: int, repeats: int
-                ) -> tuple[dict[str, int], float, list[dict[str, float]]]:
+def peer_native(oracle: Any, states: list, exe: Path, rounds: int, repeats: int, model: Any
+                ) -> tuple[dict[str, int], float, list[dict[str, float]], list[dict[str, float]]]:
     """(operation counts, deviation from Python Pinocchio, native seconds per call of each
-    quantity, one dict per round) of the Pinocchio-CasADi peer (bench/peer.py) on the oracle's
-    model, compiled with our builds' flags and timed by bench/harness.c."""
+    quantity of the peer and of ours, one dict per round) of the Pinocchio-CasADi peer
+    (bench/peer.py) on the oracle's model, compiled with our builds' flags. bench/harness.c
+    times both libraries sample by sample in alternation (--against), so that a slow spell of
+    the shared machine falls on both sides alike."""
     from generator.casadi_functions import count_operations
     functions, ops, deviation = peer.peer_results(exe, oracle, states, write_pin_model, count_operations)
+    ours_lib = (model.folder / f"lib{model.name}.so").resolve()
+    theirs, own = [], []
     with tempfile.TemporaryDirectory() as tmp:
         lib = peer.peer_library(functions, Path(tmp), compiler(), cflags())
-        out = []
         for _ in range(rounds):
-            text = run([str(our_harness()), str(lib), "peer", str(repeats), *peer.QUANTITIES])
-            out.append({line.split()[0]: float(line.split()[1]) * 1e-9 for line in text.splitlines()})
-    return ops, deviation, out
+            text = run([str(our_harness()), "--against", str(lib), "peer", str(ours_lib), model.name,
+                        str(repeats), *peer.QUANTITIES])
+            times = {line.split()[0]: float(line.split()[1]) * 1e-9 for line in text.splitlines()}
+            own.append({k: v for k, v in times.items() if not k.startswith("against:")})
+            theirs.append({k[len("against:"):]: v for k, v in times.items() if k.startswith("against:")})
+    return ops, deviation, theirs, own
 
 
 def bench_peer(res: RobotResult, oracle: Any, states: list, exe: Path, rounds: int,
-               repeats: int) -> list[dict[str, float]]:
-    """Operation counts, agreement and native times (one dict per round) of the
-    Pinocchio-CasADi peer (bench/peer.py) on the oracle's model."""
-    res.peer_ops, res.peer_deviation, out = peer_native(oracle, states, exe, rounds, repeats)
-    return out
+               repeats: int, model: Any) -> None:
+    """Operation counts, agreement and native times (ours and the peer's, timed together;
+    medians over the rounds) of the Pinocchio-CasADi peer (bench/peer.py) on the oracle's model."""
+    res.peer_ops, res.peer_deviation, theirs, own = peer_native(oracle, states, exe, rounds,
+                                                                repeats, model)
+    res.peer_c, res.peer_ours_c = median_of_rounds(theirs), median_of_rounds(own)
 
 
 def bench_robot(robot: str, args: argparse.Namespace, pin_exe: Path | None, pin_note: str,
@@ -453,9 +461,8 @@ def bench_robot(robot: str, args: argparse.Namespace, pin_exe: Path | None, pin_
     if peer_exe is not None:
         print(f"  Pinocchio-CasADi peer for {robot} ...", file=sys.stderr, flush=True)
         try:
-            rounds = bench_peer(res, oracle, states, peer_exe,
-                                0 if args.no_native else args.native_rounds, args.native_repeats)
-            res.peer_c = median_of_rounds(rounds)
+            bench_peer(res, oracle, states, peer_exe, 0 if args.no_native else args.native_rounds,
+                       args.native_repeats, model)
         except (ValueError, RuntimeError, subprocess.SubprocessError) as exc:
             res.peer_note = str(exc).splitlines()[0]
 
@@ -649,7 +656,8 @@ def peer_report(r: RobotResult) -> list[str]:
     by_name = {row.quantity: row for row in r.rows}
     for name in peer.QUANTITIES:
         row = by_name.get(name)
-        ours_ops, ours_c = (row.ops, row.ours_c) if row else (None, None)
+        ours_ops = row.ops if row else None
+        ours_c = r.peer_ours_c.get(name)
         theirs = r.peer_ops.get(name)
         rows.append([name, "-" if ours_ops is None else f"{ours_ops:,}", f"{theirs:,}",
                      ratio(ours_ops, theirs), us(ours_c, 3), us(r.peer_c.get(name), 3),
@@ -704,8 +712,8 @@ def targets(results: list[RobotResult]) -> str:
         worst = [row.ops / r.peer_ops[name] for r in results for row in r.rows
                  if row.quantity == name and row.ops and r.peer_ops.get(name)]
         check(f"{name} operations vs Pinocchio-CasADi (issue 11), ratio", max(worst, default=None), 0.8)
-        worst = [row.ours_c / r.peer_c[name] for r in results for row in r.rows
-                 if row.quantity == name and row.ours_c and r.peer_c.get(name)]
+        worst = [r.peer_ours_c[name] / r.peer_c[name] for r in results
+                 if r.peer_ours_c.get(name) and r.peer_c.get(name)]
         check(f"{name} native time vs Pinocchio-CasADi (issue 11), ratio", max(worst, default=None), 0.8)
     gen = [r.generation["total"] for r in results if r.generation and r.n >= 7]
     check("generation of a 7-joint arm, end to end", max(gen, default=None), 30.0, " s")

@@ -80,19 +80,19 @@ def exponent(ns: list[int], values: list[float]) -> float:
     return float(np.polyfit(np.log(ns), np.log(values), 1)[0])
 
 
-def peer_ratios(model, path: Path, exe: Path) -> dict[str, tuple[float, float]]:
+def peer_ratios(model, path: Path, exe: Path, rounds: int = 3) -> dict[str, tuple[float, float]]:
     """{quantity: (ops ours / peer, native time ours / peer)} of one chain (bench/run.py's
-    harnesses; the peer checked against Python Pinocchio)."""
+    harnesses, both sides timed together, medians over ``rounds``; the peer checked against
+    Python Pinocchio)."""
     import run  # bench/run.py
     from oracle import oracle_from_file
     oracle = oracle_from_file(path)
     rng = np.random.default_rng(7)
     states = [tuple(rng.uniform(-1, 1, model.n) for _ in range(3)) for _ in range(64)]
-    ops, deviation, rounds = run.peer_native(oracle, states, exe, 3, 501)
+    ops, deviation, theirs, own = run.peer_native(oracle, states, exe, rounds, 501, model)
     if deviation > 1e-9:
         raise RuntimeError(f"{model.name}: the peer deviates from Python Pinocchio by {deviation:.1e}")
-    peer_times = run.median_of_rounds(rounds)
-    ours = run.median_of_rounds([run.native_ours(model, list(ops), 501) for _ in range(3)])
+    peer_times, ours = run.median_of_rounds(theirs), run.median_of_rounds(own)
     own_ops = model.operations()
     return {k: (own_ops[k] / ops[k], ours[k] / peer_times[k]) for k in ops}
 
