@@ -122,11 +122,12 @@ typedef struct {
 static timed_function prepare(void* lib, const char* prefix, const char* name, int repeats,
                               const fixed_input* fixed, int n_fixed, unsigned seed) {
     timed_function t;
+    eval_fn f = (eval_fn)symbol(lib, prefix, name, "");   /* first: an unknown name is named */
     casadi_int n_out = ((count_fn)symbol(lib, prefix, name, "_n_out"))();
     sparsity_fn sp_in = (sparsity_fn)symbol(lib, prefix, name, "_sparsity_in");
     sparsity_fn sp_out = (sparsity_fn)symbol(lib, prefix, name, "_sparsity_out");
     casadi_int sz_arg, sz_res, sz_iw, sz_w, i, k;
-    t.f = (eval_fn)symbol(lib, prefix, name, "");
+    t.f = f;
     t.n_in = ((count_fn)symbol(lib, prefix, name, "_n_in"))();
     ((work_fn)symbol(lib, prefix, name, "_work"))(&sz_arg, &sz_res, &sz_iw, &sz_w);
     t.arg = calloc((size_t)(sz_arg + 1), sizeof(double*));

@@ -14,7 +14,7 @@ from typing import Callable
 import casadi as ca
 import sympy as sp
 
-from . import joint_law
+from . import joint_law, latency
 from .derive import Dynamics
 from .errors import BuildError
 from .functions import FUNCTIONS, Dims, FunctionDef, dimensions
@@ -217,6 +217,11 @@ def build_functions(dyn: Dynamics) -> dict[str, FunctionSpec]:
             for d in FUNCTIONS}
 
 
+# Functions whose sums are reassociated for a shorter critical path (latency.py says where it
+# pays and how that was measured).
+REASSOCIATED = frozenset({"forward_dynamics"})
+
+
 def make_spec(robot: str, dims: Dims | int, definition: FunctionDef, inputs: list[ca.SX],
               outputs: tuple[ca.SX, ...]) -> FunctionSpec:
     """The FunctionSpec of one declared function from its input symbols and output expressions;
@@ -229,6 +234,8 @@ def make_spec(robot: str, dims: Dims | int, definition: FunctionDef, inputs: lis
     # cse: equal subexpressions built along different paths of the derivation become one node.
     f = ca.Function(f"{robot}_{d.name}", inputs, [ca.densify(y) for y in outputs],
                     [a.name for a in d.inputs], [a.name for a in d.outputs], {"cse": True})
+    if d.name in REASSOCIATED:
+        f = latency.reassociate(f)
     return FunctionSpec(d.name, f, d.input_sizes(dims), shapes, d.doc, d.vector_flags)
 
 

@@ -33,6 +33,7 @@ from .manifest import FunctionEntry, Manifest
 
 CSRC = Path(__file__).resolve().parent / "csrc"
 PYEXT_HEADER = "robotgen_pyext.h"
+TRIG_HEADER = "robotgen_trig.h"
 
 
 def build_tag(key: dict[str, Any], c_source: str) -> str:
@@ -94,6 +95,20 @@ def _hoist_input_checks(source: str) -> str:
     return "".join(pieces) + source[last:]
 
 
+_TRIG_CALL = re.compile(r"\b(sin|cos)\(")
+_MATH_INCLUDE = "#include <math.h>\n"
+
+
+def _inline_trig(source: str) -> str:
+    """``source`` with its calls of sin and cos replaced by robotgen_sin and robotgen_cos, whose
+    definitions (csrc/robotgen_trig.h) it then carries after its include of math.h."""
+    if not _TRIG_CALL.search(source) or _MATH_INCLUDE not in source:
+        return source
+    source = _TRIG_CALL.sub(lambda m: f"robotgen_{m.group(1)}(", source)
+    trig = (CSRC / TRIG_HEADER).read_text()
+    return source.replace(_MATH_INCLUDE, _MATH_INCLUDE + "\n" + trig, 1)
+
+
 def write_c(robot: str, specs: dict[str, FunctionSpec], folder: Path, banner: str) -> list[str]:
     """One C file per function (<robot>_<name>.c, CasADi's code generator) and <robot>.h that
     declares them all; returns the C file names. Separate translation units compile in parallel,
@@ -110,7 +125,9 @@ def write_c(robot: str, specs: dict[str, FunctionSpec], folder: Path, banner: st
         for file in (f"{stem}.c", f"{stem}.h"):
             path = folder / file
             text = path.read_text()
-            path.write_text(comment + (_hoist_input_checks(text) if file.endswith(".c") else text))
+            if file.endswith(".c"):
+                text = _inline_trig(_hoist_input_checks(text))
+            path.write_text(comment + text)
         sources.append(f"{stem}.c")
         headers.append(f"{stem}.h")
     guard = f"{robot.upper()}_CASADI_H"

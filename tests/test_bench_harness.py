@@ -69,3 +69,18 @@ def test_bad_arguments(harness, planar2, tmp_path):
     assert got.returncode == 2 and "REPEATS" in got.stderr
     got = _run(harness, lib, "planar2", 5, "nonexistent")
     assert got.returncode == 2 and "planar2_nonexistent not found" in got.stderr
+
+
+def test_against_times_two_libraries_together(harness, planar2, models):
+    """--against: the second library's functions are timed in the same process, their lines
+    labelled; each library's own symbols are used (a missing one is named)."""
+    other_model = models("puma560")
+    ours = planar2.folder / "libplanar2.so"
+    other = other_model.folder / "libpuma560.so"
+    got = _run(harness, "--against", other, "puma560", ours, "planar2", 5, "M", "G")
+    assert got.returncode == 0, got.stderr
+    times = _times(got.stdout)
+    assert list(times) == ["M", "against:M", "G", "against:G"]
+    assert all(0 < low <= med for med, low in times.values())
+    got = _run(harness, "--against", other, "nosuchprefix", ours, "planar2", 5, "M")
+    assert got.returncode == 2 and "nosuchprefix_M not found" in got.stderr

@@ -1,0 +1,98 @@
+"""The sine and cosine the generated C inlines (generator/csrc/robotgen_trig.h) against libm.
+
+The header is compiled as the generated files are (our compiler flags), and its results are
+compared with Python's math.sin and math.cos (the platform's libm) argument by argument, in
+units in the last place of libm's result: random angles over several ranges, the arguments
+nearest to multiples of pi/2 (where the range reduction loses most), the fallback range, and
+the special values. The emitted files must call it instead of libm.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from generator import emit, toolchain  # noqa: E402
+
+WRAPPER = """
+#include "robotgen_trig.h"
+void evaluate(const double* x, double* s, double* c, long n) {
+  long i;
+  for (i = 0; i < n; ++i) { s[i] = robotgen_sin(x[i]); c[i] = robotgen_cos(x[i]); }
+}
+"""
+
+
+@pytest.fixture(scope="module")
+def trig(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("trig")
+    (folder / "wrapper.c").write_text(WRAPPER)
+    lib = folder / "libtrig.so"
+    subprocess.run([toolchain.compiler(), *toolchain.cflags(), "-fPIC", "-shared", f"-I{emit.CSRC}",
+                    "-o", str(lib), str(folder / "wrapper.c"), "-lm"], check=True)
+    c_lib = ctypes.CDLL(str(lib))
+    pointer = ctypes.POINTER(ctypes.c_double)
+    c_lib.evaluate.argtypes = [pointer, pointer, pointer, ctypes.c_long]
+
+    def evaluate(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x = np.ascontiguousarray(x, dtype=float)
+        s, c = np.empty_like(x), np.empty_like(x)
+        c_lib.evaluate(*(a.ctypes.data_as(pointer) for a in (x, s, c)), x.size)
+        return s, c
+    return evaluate
+
+
+def _ulps(got: np.ndarray, want: np.ndarray) -> float:
+    return float(np.max(np.abs(got - want) / np.spacing(np.abs(want))))
+
+
+def _libm(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return np.array([math.sin(v) for v in x]), np.array([math.cos(v) for v in x])
+
+
+@pytest.mark.parametrize("scale", [1e-9, 0.78, 3.2, 40.0, 1e4, 7.9e5])
+def test_random_angles_within_2_ulp(trig, scale: float):
+    x = np.random.default_rng(int(scale * 10) + 1).uniform(-scale, scale, 20000)
+    s, c = trig(x)
+    want_s, want_c = _libm(x)
+    assert _ulps(s, want_s) <= 2.0
+    assert _ulps(c, want_c) <= 2.0
+
+
+def test_nearest_to_multiples_of_half_pi(trig):
+    k = np.arange(-20000, 20001, dtype=float)
+    centre = k * (math.pi / 2)
+    x = np.concatenate([centre] + [np.nextafter(centre, np.inf * side) for side in (-1, 1)]
+                       + [centre * (1 + 3e-16), centre * (1 - 3e-16)])
+    s, c = trig(x)
+    want_s, want_c = _libm(x)
+    assert _ulps(s, want_s) <= 2.0
+    assert _ulps(c, want_c) <= 2.0
+
+
+def test_fallback_and_special_values_are_libm(trig):
+    x = np.array([8.0e5, -8.0e5, 1e6, -3.5e12, 1e300, np.inf, -np.inf, np.nan])
+    s, c = trig(x)
+    want_s, want_c = _libm(x[:5])
+    np.testing.assert_array_equal(s[:5], want_s)
+    np.testing.assert_array_equal(c[:5], want_c)
+    assert np.isnan(s[5:]).all() and np.isnan(c[5:]).all()
+    s, c = trig(np.array([0.0, -0.0]))
+    np.testing.assert_array_equal(s, [0.0, 0.0])
+    np.testing.assert_array_equal(c, [1.0, 1.0])
+
+
+def test_emitted_functions_call_it(models):
+    text = (models("planar2").folder / "planar2_M.c").read_text()
+    assert "#define ROBOTGEN_TRIG_H" in text
+    code = text.split("static int casadi_f0(", 1)[1]
+    assert "robotgen_cos(" in code     # planar2: M = M(cos q2)
+    assert emit._TRIG_CALL.search(code) is None
