@@ -31,13 +31,15 @@ void evaluate(const double* x, double* s, double* c, long n) {
 """
 
 
-@pytest.fixture(scope="module")
-def trig(tmp_path_factory):
+@pytest.fixture(scope="module", params=["vector", "scalar"])
+def trig(request, tmp_path_factory):
+    """The header compiled with our flags: its vector path (GCC, Clang) or its plain C one."""
     folder = tmp_path_factory.mktemp("trig")
     (folder / "wrapper.c").write_text(WRAPPER)
     lib = folder / "libtrig.so"
-    subprocess.run([toolchain.compiler(), *toolchain.cflags(), "-fPIC", "-shared", f"-I{emit.CSRC}",
-                    "-o", str(lib), str(folder / "wrapper.c"), "-lm"], check=True)
+    scalar = ["-DROBOTGEN_TRIG_SCALAR"] if request.param == "scalar" else []
+    subprocess.run([toolchain.compiler(), *toolchain.cflags(), *scalar, "-fPIC", "-shared",
+                    f"-I{emit.CSRC}", "-o", str(lib), str(folder / "wrapper.c"), "-lm"], check=True)
     c_lib = ctypes.CDLL(str(lib))
     pointer = ctypes.POINTER(ctypes.c_double)
     c_lib.evaluate.argtypes = [pointer, pointer, pointer, ctypes.c_long]

@@ -3,16 +3,19 @@
  *
  * Why: a call of libm's sin or cos makes the compiler keep every live value in memory across
  * the call (all floating-point registers are caller-saved) and hides the call's arithmetic
- * from the scheduler. Inlined, the sine and cosine of one angle share their range reduction
- * and polynomials, and interleave with the arithmetic around them; the generated functions
- * become 4-10 % faster (bench/run.py, natively).
+ * from the scheduler. Inlined, the sine and cosine of one angle share their range reduction,
+ * their two polynomials are evaluated as one vector of two, and they interleave with the
+ * arithmetic around them. Natively (bench/harness.c --against, the same C with libm calls):
+ * panda's M 6 %, G 16 %, J 8 %, Jdot 5 %, inverse dynamics 6 %, forward dynamics 11 % faster;
+ * on a 2-joint chain, whose functions take 8-20 ns, C and the dynamics lose 1-2 ns.
  *
  * How: x = k pi/2 + r with |r| <= pi/4, k rounded to nearest (Cody and Waite: pi/2 in three
  * parts, the first two of at most 33 significant bits, so that k times each is exact for
  * |k| < 2^20); sin r and cos r by the minimax polynomials of fdlibm's k_sin.c and k_cos.c
  * (Sun Microsystems, 1993; their published coefficients); the quadrant k mod 4 picks and signs
  * the result without a branch. Beyond |x| = 8e5 (or for infinities and NaN) libm's sin and cos
- * take over. Within 2 ulp of glibc's results (tests/test_trig.py measures it).
+ * take over. Within 2 ulp of glibc's results (tests/test_trig.py measures it); compiled with
+ * -ffast-math, which reassociates the reduction, within 2 machine epsilons absolute.
  */
 #ifndef ROBOTGEN_TRIG_H
 #define ROBOTGEN_TRIG_H
@@ -20,17 +23,38 @@
 #include <stdint.h>
 #include <string.h>
 
+/* The sine (lane 0) and cosine (lane 1) polynomials in z = r^2, evaluated together: one vector
+ * of two doubles where the compiler has them (GCC and Clang), else (or with ROBOTGEN_TRIG_SCALAR
+ * defined) one after the other. */
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(ROBOTGEN_TRIG_SCALAR)
+typedef double robotgen_pair __attribute__((vector_size(16)));
+#define ROBOTGEN_PAIR(a, b) ((robotgen_pair){a, b})
+#define ROBOTGEN_SPLAT(z) ((robotgen_pair){z, z})
+#define ROBOTGEN_LANE(p, i) ((p)[i])
+#else
+typedef struct { double v[2]; } robotgen_pair;
+static inline robotgen_pair robotgen_pair_of(double a, double b) { robotgen_pair p; p.v[0] = a; p.v[1] = b; return p; }
+static inline robotgen_pair robotgen_fma_pair(robotgen_pair z, robotgen_pair a, robotgen_pair b) {
+  return robotgen_pair_of(a.v[0] + z.v[0] * b.v[0], a.v[1] + z.v[1] * b.v[1]);
+}
+#define ROBOTGEN_PAIR(a, b) robotgen_pair_of(a, b)
+#define ROBOTGEN_SPLAT(z) robotgen_pair_of(z, z)
+#define ROBOTGEN_LANE(p, i) ((p).v[i])
+#endif
+
 static inline double robotgen_trig(double x, int shift) {
   const double INV_PIO2 = 6.36619772367581382433e-01, SHIFTER = 6755399441055744.0,
                P1 = 1.57079632673412561417e+00, P2 = 6.07710050630396597660e-11,
                P3 = 2.02226624879595063154e-21;
-  const double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
-               S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
-               S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
-  const double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
-               C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
-               C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
-  double k, r, z, w, s, c, hz, v, out;
+  /* fdlibm's S1..S6 (k_sin.c) and C1..C6 (k_cos.c), lane by lane */
+  const robotgen_pair K1 = ROBOTGEN_PAIR(-1.66666666666666324348e-01, 4.16666666666666019037e-02),
+                      K2 = ROBOTGEN_PAIR(8.33333333332248946124e-03, -1.38888888888741095749e-03),
+                      K3 = ROBOTGEN_PAIR(-1.98412698298579493134e-04, 2.48015872894767294178e-05),
+                      K4 = ROBOTGEN_PAIR(2.75573137070700676789e-06, -2.75573143513906633035e-07),
+                      K5 = ROBOTGEN_PAIR(-2.50507602534068634195e-08, 2.08757232129817482790e-09),
+                      K6 = ROBOTGEN_PAIR(1.58969099521155010221e-10, -1.13596475577881948265e-11);
+  double k, r, z, s, c, hz, v, out;
+  robotgen_pair zz, p;
   int64_t q;
   uint64_t sb, cb, pick, sign;
 #ifdef __FAST_MATH__
@@ -40,11 +64,17 @@ static inline double robotgen_trig(double x, int shift) {
 #endif
   r = ((x - k * P1) - k * P2) - k * P3;
   z = r * r;
-  w = z * z;
-  s = r + z * r * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+  zz = ROBOTGEN_SPLAT(z);
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(ROBOTGEN_TRIG_SCALAR)
+  p = K1 + zz * (K2 + zz * (K3 + zz * (K4 + zz * (K5 + zz * K6))));
+#else
+  p = robotgen_fma_pair(zz, K1, robotgen_fma_pair(zz, K2, robotgen_fma_pair(zz, K3,
+      robotgen_fma_pair(zz, K4, robotgen_fma_pair(zz, K5, K6)))));
+#endif
+  s = r + z * r * ROBOTGEN_LANE(p, 0);
   hz = 0.5 * z;
   v = 1.0 - hz;
-  c = v + (((1.0 - v) - hz) + z * (z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6))));
+  c = v + (((1.0 - v) - hz) + z * z * ROBOTGEN_LANE(p, 1));
   q = (int64_t)(fabs(x) < 8.0e5 ? k : 0.0) + shift;    /* in range for the conversion */
   pick = (uint64_t)0 - (uint64_t)(q & 1);
   sign = (uint64_t)(q & 2) << 62;
