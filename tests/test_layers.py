@@ -22,7 +22,8 @@ for layer, modules in enumerate([
     # 1 derivation (SymPy)
     ["program", "recursions", "derive"],
     # 2 emission (CasADi, templates, compiler)
-    ["casadi_functions", "regressor", "base_parameters", "groups", "task_space", "render", "toolchain", "emit", "c_api",
+    ["latency", "casadi_functions", "regressor", "base_parameters", "groups", "task_space", "render", "toolchain",
+     "emit", "c_api",
      "_reaper", "manifest"],
     # 3 build: the pipeline in one call
     ["build"],
