@@ -25,6 +25,7 @@ import numpy as np
 
 BENCH = Path(__file__).resolve().parent
 SOURCE = BENCH / "pinocchio_casadi.cpp"
+MODEL_READER = BENCH / "pin_model_file.hpp"   # included by both Pinocchio harnesses
 QUANTITIES = ("M", "C", "G", "J", "Jdot", "inverse_dynamics", "forward_dynamics")
 INPUTS = {"M": "q", "C": "q qd", "G": "q", "J": "q", "Jdot": "q qd", "inverse_dynamics": "q qd qdd",
           "forward_dynamics": "q qd tau"}
@@ -59,7 +60,7 @@ def peer_generator(pin_prefix: Path | None, compile_cached: Callable[..., Path],
     note = (f"  compiling bench/pinocchio_casadi.cpp (Pinocchio {pin.__version__} on casadi::SX; "
             f"several minutes, once: cached in {cache})")
     try:
-        return compile_cached("pinocchio_casadi", cmd, libs, [SOURCE], note), ""
+        return compile_cached("pinocchio_casadi", cmd, libs, [SOURCE, MODEL_READER], note), ""
     except (RuntimeError, subprocess.SubprocessError) as exc:
         return None, f"compiling {SOURCE.name} failed: {str(exc).splitlines()[0]}"
 

@@ -2,13 +2,12 @@
 //
 //   pinocchio_native MODEL_FILE REPEATS
 //
-// MODEL_FILE (written by bench/run.py from the Python pin.Model) lists gravity, every joint
-// (parent, type, axis, placement, inertia, armature), every frame, the tip frame and a set of
-// states. The model is rebuilt here with the same joint types, so the algorithms run the same
-// code paths as from Python. Output lines:
+// MODEL_FILE (written by bench/run.py from the Python pin.Model; read by pin_model_file.hpp)
+// holds the model, its tip frame and a set of states. Output lines:
 //   check NAME v0 v1 ...        results at the first state (run.py compares them with Python)
 //   time NAME median_ns min_ns  per call, over REPEATS samples of PASSES passes through all states
-// Pinocchio is used header-only (no explicit-instantiation library), compiled by run.py.
+// Compiled by run.py and linked with the pin wheel's libpinocchio_default (its explicit
+// template instantiations, the release build Python calls).
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
@@ -27,6 +26,7 @@
 #include "pinocchio/algorithm/kinematics.hpp"
 #include "pinocchio/algorithm/regressor.hpp"
 #include "pinocchio/algorithm/rnea.hpp"
+#include "pin_model_file.hpp"
 
 using namespace pinocchio;
 
@@ -50,37 +50,6 @@ static double clock_overhead() {
 
 static const int PASSES = 4;
 
-static JointModel make_joint(const std::string & type, const Eigen::Vector3d & axis) {
-  if (type == "RX") return JointModelRX();
-  if (type == "RY") return JointModelRY();
-  if (type == "RZ") return JointModelRZ();
-  if (type == "PX") return JointModelPX();
-  if (type == "PY") return JointModelPY();
-  if (type == "PZ") return JointModelPZ();
-  if (type == "RUBX") return JointModelRUBX();
-  if (type == "RUBY") return JointModelRUBY();
-  if (type == "RUBZ") return JointModelRUBZ();
-  if (type == "RevoluteUnaligned") return JointModelRevoluteUnaligned(axis);
-  if (type == "RevoluteUnboundedUnaligned") return JointModelRevoluteUnboundedUnaligned(axis);
-  if (type == "PrismaticUnaligned") return JointModelPrismaticUnaligned(axis);
-  throw std::runtime_error("unsupported joint type " + type);
-}
-
-static SE3 read_se3(std::istream & in) {
-  Eigen::Matrix3d R;
-  Eigen::Vector3d t;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) in >> R(i, j);
-  in >> t(0) >> t(1) >> t(2);
-  return SE3(R, t);
-}
-
-static void expect(std::istream & in, const std::string & word) {
-  std::string got;
-  in >> got;
-  if (got != word) throw std::runtime_error("model file: expected '" + word + "', got '" + got + "'");
-}
-
 static void print_check(const std::string & name, const Eigen::MatrixXd & m) {
   std::printf("check %s", name.c_str());
   for (Eigen::Index i = 0; i < m.rows(); ++i)  // row by row, as numpy's ravel
@@ -96,48 +65,12 @@ int main(int argc, char ** argv) {
   try {
     std::ifstream in(argv[1]);
     const int repeats = std::stoi(argv[2]);
-    int njoints, nframes, tip, nstates;
-    expect(in, "joints");
-    in >> njoints;
-    Model model;
-    expect(in, "gravity");
-    Eigen::Vector3d g;
-    in >> g(0) >> g(1) >> g(2);
-    model.gravity.linear(g);
-    model.gravity.angular(Eigen::Vector3d::Zero());
-    std::vector<double> armature;
-    for (int j = 1; j < njoints; ++j) {
-      int parent;
-      std::string type;
-      Eigen::Vector3d axis, com;
-      Eigen::Matrix3d I;
-      double mass, arm;
-      expect(in, "joint");
-      in >> parent >> type >> axis(0) >> axis(1) >> axis(2);
-      SE3 placement = read_se3(in);
-      in >> mass >> com(0) >> com(1) >> com(2);
-      for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b) in >> I(a, b);
-      in >> arm;
-      JointIndex id = model.addJoint(JointIndex(parent), make_joint(type, axis), placement,
-                                     "joint" + std::to_string(j));
-      model.appendBodyToJoint(id, Inertia(mass, com, I), SE3::Identity());
-      armature.push_back(arm);
-    }
-    for (int k = 0; k < model.nv; ++k) model.armature[k] = armature[size_t(k)];
-    expect(in, "frames");
-    in >> nframes;
-    for (int f = 1; f < nframes; ++f) {
-      int parent;
-      expect(in, "frame");
-      in >> parent;
-      SE3 placement = read_se3(in);
-      model.addFrame(Frame("frame" + std::to_string(f), JointIndex(parent), placement, OP_FRAME));
-    }
-    expect(in, "tip");
-    in >> tip;
-    expect(in, "states");
-    in >> nstates;
+    if (!in) throw std::runtime_error(std::string("cannot read ") + argv[1]);
+    int nstates;
+    FrameIndex fid = 0;
+    const Model model = bench_model::read_model(in, fid);
+    bench_model::word(in, "states");
+    nstates = int(bench_model::number(in));
     std::vector<Eigen::VectorXd> qs, vs, as;
     for (int s = 0; s < nstates; ++s) {
       Eigen::VectorXd q(model.nq), v(model.nv), a(model.nv);
@@ -150,7 +83,6 @@ int main(int argc, char ** argv) {
     }
     if (!in) throw std::runtime_error("model file truncated");
     Data data(model);
-    const FrameIndex fid = FrameIndex(tip);
     Data::Matrix6x J(6, model.nv), dJ(6, model.nv);
 
     using Call = std::function<void(int)>;

@@ -189,7 +189,7 @@ def pin_native_harness() -> tuple[Path | None, str]:
     note = (f"  compiling bench/pinocchio_native.cpp against Pinocchio {pin.__version__} "
             f"(about 2 minutes, once: cached in {cache_dir()})")
     try:
-        return compile_cached("pinocchio_native", cmd, libs, [src], note), ""
+        return compile_cached("pinocchio_native", cmd, libs, [src, peer.MODEL_READER], note), ""
     except (RuntimeError, subprocess.SubprocessError) as exc:
         return None, f"compiling {src.name} failed: {str(exc).splitlines()[0]}"
 
