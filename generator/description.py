@@ -19,7 +19,7 @@ import keyword
 import math
 import re
 import warnings
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -27,7 +27,7 @@ import numpy as np
 
 from .arith import ArithmeticTextError, evaluate
 from .errors import DescriptionError
-from .transforms import Step
+from .transforms import SNAP_ANGLES_MAX, Step, snap_quarter_turns
 
 JointKind = Literal["revolute", "prismatic"]
 INF = math.inf
@@ -114,6 +114,36 @@ class Chain:
         """SHA-256 of :meth:`content` (floats written with full precision)."""
         text = json.dumps(self.content(), sort_keys=True, default=repr)
         return hashlib.sha256(text.encode()).hexdigest()
+
+
+def snap_angles(chain: Chain, data: dict[str, Any], source: str | Path | None) -> Chain:
+    """``chain`` with the ``snap_angles:`` key of its YAML applied (unchanged without it).
+
+    The key is a tolerance in radians (at most SNAP_ANGLES_MAX): every fixed rotation of the
+    joints' origins and posts and of the tool within it of a multiple of pi/2 becomes that
+    multiple, so that its sine and cosine are exact (URDFs often write a quarter turn as
+    1.57079632679 or 1.5708, which costs every product through that frame its exact zeros).
+    The model then differs from the file by at most the tolerance per rotation; the largest
+    change and the joints concerned are recorded in the chain's info (manifest, exports).
+    """
+    if "snap_angles" not in data:
+        return chain
+    tol = number(data["snap_angles"], source, "snap_angles", limit=SNAP_ANGLES_MAX, minimum=0.0)
+    joints, changed, largest = [], [], 0.0
+    for joint in chain.joints:
+        origin, a = snap_quarter_turns(joint.origin, tol)
+        post, b = snap_quarter_turns(joint.post, tol)
+        if a or b:
+            changed.append(joint.name)
+            largest = max(largest, a, b)
+        joints.append(replace(joint, origin=origin, post=post))
+    tool, c = snap_quarter_turns(chain.tool, tol)
+    if c:
+        changed.append("tool")
+        largest = max(largest, c)
+    note = (f"fixed rotations within {tol:g} rad of a quarter turn made exact: "
+            + (f"{', '.join(changed)} (largest change {largest:.2g} rad)" if changed else "none found"))
+    return replace(chain, joints=tuple(joints), tool=tool, info=chain.info + (("snap_angles", note),))
 
 
 # ---------------------------------------------------------------------------------------------

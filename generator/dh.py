@@ -15,13 +15,13 @@ from typing import Any
 
 from .description import (ANGLE_MAX, INERTIA_MAX, INF, JOINT_MAX, LENGTH_MAX, MASS_MAX, MAX_JOINTS,
                           POSITION_LIMIT_MAX, Chain, Inertial, Joint, check_chain, check_inertial,
-                          gravity_vector, inertia_mode, joint_name, mapping, number, vector3,
-                          yaml_inertia_hint)
+                          gravity_vector, inertia_mode, joint_name, mapping, number, snap_angles,
+                          vector3, yaml_inertia_hint)
 from .errors import DescriptionError
 from .transforms import Step, xyz_rpy_steps
 
 TOP_KEYS = ("name", "source", "licence", "license", "units", "convention", "gravity", "base",
-            "tool", "joints", "notes", "inertia_check")
+            "tool", "joints", "notes", "inertia_check", "snap_angles")
 JOINT_KEYS = ("name", "type", "a", "alpha", "d", "theta", "offset", "limits", "armature",
               "friction", "inertial")
 INERTIAL_KEYS = ("mass", "com", "inertia")
@@ -160,4 +160,4 @@ def read_dh(data: dict[str, Any], src: Path, name: str, inertia_check: str | Non
         name=name, kind=f"dh-{convention}", joints=tuple(joints), links=tuple(links), tool=tool,
         gravity=gravity, base_link="base", tip_link="tip",
         link_names=tuple(f"link{i + 1}" for i in range(len(joints))), source=str(src), info=info)
-    return check_chain(chain)
+    return check_chain(snap_angles(chain, data, src))

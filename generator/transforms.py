@@ -43,6 +43,25 @@ def quarter_turns(angle: float) -> int | None:
     return None
 
 
+# The largest tolerance a description may ask for with ``snap_angles:`` [rad].
+SNAP_ANGLES_MAX = 1e-3
+
+
+def snap_quarter_turns(steps: tuple[Step, ...], tol: float) -> tuple[tuple[Step, ...], float]:
+    """``steps`` with every rotation within ``tol`` of a multiple of pi/2 made that multiple, and
+    the largest change made [rad] (0.0 when none)."""
+    out, largest = [], 0.0
+    for step in steps:
+        if step.kind[0] == "r" and step.symbol is None:
+            k = round(step.value / (math.pi / 2))
+            change = abs(step.value - k * math.pi / 2)
+            if 0.0 < change <= tol:
+                step = Step(step.kind, k * (math.pi / 2))
+                largest = max(largest, change)
+        out.append(step)
+    return tuple(out), largest
+
+
 def cos_sin(angle: float) -> tuple[float, float]:
     """cos and sin of a fixed angle [rad], exact at multiples of pi/2."""
     k = quarter_turns(angle)

@@ -23,6 +23,7 @@ Usage::
 """
 from __future__ import annotations
 
+import copy
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -191,8 +192,26 @@ class PinocchioOracle:
 
 
 # --------------------------------------------------------------------------- DH
+def _snapped_dh(desc: dict, tol: float) -> dict:
+    """``desc`` with its fixed rotations within ``tol`` of a quarter turn made exact: alpha,
+    the revolute rows' offset, the prismatic rows' theta and the base's and tool's rpy."""
+    desc = copy.deepcopy(desc)
+    for row in desc.get("joints") or []:
+        revolute = row.get("type", "revolute") == "revolute"
+        for key in ("alpha", "offset" if revolute else "theta"):
+            if key in row:
+                row[key] = _snap(float(row[key]), tol)
+    for key in ("base", "tool"):
+        if isinstance(desc.get(key), dict) and "rpy" in desc[key]:
+            desc[key]["rpy"] = [_snap(float(v), tol) for v in desc[key]["rpy"]]
+    return desc
+
+
 def dh_oracle(desc: dict) -> PinocchioOracle:
-    """Build the oracle for a DH-table description (already parsed YAML dict)."""
+    """Build the oracle for a DH-table description (already parsed YAML dict); a
+    ``snap_angles:`` key is applied as the generator applies it."""
+    if desc.get("snap_angles") is not None:
+        desc = _snapped_dh(desc, float(desc["snap_angles"]))
     conv = desc.get("convention")
     if conv not in ("standard", "modified"):
         raise ValueError(f"convention must be 'standard' or 'modified', got {conv!r}")
@@ -281,13 +300,32 @@ def _urdf_tree(urdf_path: Path):
     return roots[0], links, joints, child_joints, parent_joint
 
 
+def _snap(angle: float, tol: float) -> float:
+    """``angle`` made the nearest multiple of pi/2 when it is within ``tol`` of it."""
+    k = round(angle / (np.pi / 2))
+    return k * (np.pi / 2) if abs(angle - k * (np.pi / 2)) <= tol else angle
+
+
+def _snapped_urdf(urdf_path: Path, joint_names: list[str], tol: float) -> str:
+    """The URDF's text with the rpy of the named joints' origins snapped (snap_angles:)."""
+    tree = ET.parse(urdf_path)
+    for joint in tree.getroot().iter("joint"):
+        origin = joint.find("origin")
+        if joint.get("name") in joint_names and origin is not None and origin.get("rpy"):
+            rpy = [_snap(float(v), tol) for v in origin.get("rpy").split()]
+            origin.set("rpy", " ".join(repr(v) for v in rpy))
+    return ET.tostring(tree.getroot(), encoding="unicode")
+
+
 def urdf_oracle(urdf_path, base: str | None = None, tip: str | None = None,
-                gravity=None) -> PinocchioOracle:
+                gravity=None, snap_angles: float | None = None) -> PinocchioOracle:
     """Oracle for the serial chain base -> tip of a URDF.
 
     All joints not on the path base -> tip are locked at their neutral (zero)
     position; Pinocchio merges their subtrees' inertia into the chain body they
     hang from, or into the universe for everything upstream of / fixed to the base.
+    snap_angles: the rotations of the joints on that path within this many radians of a
+    quarter turn are made exact first (a description's ``snap_angles:`` key).
     """
     urdf_path = Path(urdf_path)
     root, links, joints, child_joints, parent_joint = _urdf_tree(urdf_path)
@@ -329,7 +367,10 @@ def urdf_oracle(urdf_path, base: str | None = None, tip: str | None = None,
     if not chain:
         raise ValueError(f"no moving joint between {base!r} and {tip!r}")
 
-    full = pin.buildModelFromUrdf(str(urdf_path))  # mimic=False: mimics are plain joints
+    if snap_angles is None:
+        full = pin.buildModelFromUrdf(str(urdf_path))  # mimic=False: mimics are plain joints
+    else:
+        full = pin.buildModelFromXML(_snapped_urdf(urdf_path, path, snap_angles))
     lock = [full.getJointId(nm) for nm in full.names[1:] if nm not in chain]
     q_ref = pin.neutral(full)   # angle 0 also for continuous joints ([cos, sin] = [1, 0])
     model = pin.buildReducedModel(full, lock, q_ref) if lock else full.copy()
@@ -376,7 +417,7 @@ def oracle_from_file(path, base: str | None = None, tip: str | None = None) -> P
         if upath.suffix.lower() == ".xacro":
             raise NotImplementedError("xacro input: expand it to URDF first")
         return urdf_oracle(upath, base=base or desc.get("base"), tip=tip or desc.get("tip"),
-                           gravity=desc.get("gravity"))
+                           gravity=desc.get("gravity"), snap_angles=desc.get("snap_angles"))
     if "convention" in desc:
         if base is not None or tip is not None:
             raise ValueError("base/tip overrides apply to URDF chains only")
