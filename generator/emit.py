@@ -158,8 +158,10 @@ def compile_library(robot: str, folder: Path, sources: list[str], extension: str
             extra += [f"-I{d}" for d in python_includes or []]
         compiles.append([cc, *flags, "-fPIC", *extra, "-c", "-o", str(obj[name]),
                          str(folder / f"{name}.c")])
-    # the largest files first, so that the last compiler to finish started early
-    compiles.sort(key=lambda cmd: -os.path.getsize(cmd[-1]))
+    # the longest compiles first, so that the last compiler to finish started early: the
+    # extension first (its few lines include the Python and NumPy headers: 0.34 s for panda, a
+    # third of the total, where its file size would have started it last), then by file size
+    compiles.sort(key=lambda cmd: (not cmd[-1].endswith("_pyext.c"), -os.path.getsize(cmd[-1])))
     toolchain.run_all(compiles, robot)
     functions = [str(obj[Path(s).stem]) for s in sources]
     # -Bsymbolic: each library calls its own copy of <robot>_M etc., never another build's.
