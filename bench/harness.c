@@ -13,8 +13,10 @@
  * the cost of reading the clock, and divides by the number of calls. Prints one line per
  * function: "name median_ns min_ns" over REPEATS samples. With --against, the same functions of
  * LIB2 (entry points <PREFIX2>_<FUNCTION>, the same input states) are timed too, sample by sample
- * in alternation with LIB's, so that both sides see the same spells of a shared machine; their
- * lines follow, as "against:name median_ns min_ns". Compiled and run by bench/run.py and
+ * in alternation with LIB's (taking turns going first), so that both sides see the same spells
+ * of a shared machine; their lines follow, as "against:name median_ns min_ns". The random
+ * states depend on the function's name only, so both libraries get the same ones where their
+ * inputs have the same sizes (not for a peer whose q holds cos/sin pairs of unbounded joints). Compiled and run by bench/run.py and
  * bench/groups.py.
  */
 #define _POSIX_C_SOURCE 199309L
@@ -225,12 +227,17 @@ int main(int argc, char** argv) {
     overhead = clock_overhead();
     for (a = 4; a < argc; ++a) {
         timed_function t[2];
-        int s;
+        int s, j;
+        unsigned seed = 5381u;             /* the states depend on the function's name only */
+        const char* c;
+        for (c = argv[a]; *c; ++c) seed = seed * 33u + (unsigned char)*c;
         for (l = 0; l < n_libs; ++l)
-            t[l] = prepare(libs[l], prefixes[l], argv[a], repeats, fixed, n_fixed, 12345u + (unsigned)a);
+            t[l] = prepare(libs[l], prefixes[l], argv[a], repeats, fixed, n_fixed, seed);
         for (s = -repeats / 10 - 1; s < repeats; ++s) { /* the first passes warm up */
-            for (l = 0; l < n_libs; ++l) {
-                double x = sample(&t[l], overhead, &sink);
+            for (j = 0; j < n_libs; ++j) {   /* the two libraries take turns going first */
+                double x;
+                l = (j + (s & 1)) % n_libs;
+                x = sample(&t[l], overhead, &sink);
                 if (s >= 0) t[l].samples[s] = x;
             }
         }

@@ -91,6 +91,7 @@ class Chain:
     base_link: str = "base"
     tip_link: str = "tip"
     link_names: tuple[str, ...] = ()
+    snap_angles: float = 0.0                 # the description's snap_angles: tolerance [rad]
     source: str = field(default="", compare=False)   # the file it came from (not hashed)
     info: tuple[tuple[str, str], ...] = field(default=(), compare=False)  # source/licence text
 
@@ -116,19 +117,34 @@ class Chain:
         return hashlib.sha256(text.encode()).hexdigest()
 
 
-def snap_angles(chain: Chain, data: dict[str, Any], source: str | Path | None) -> Chain:
-    """``chain`` with the ``snap_angles:`` key of its YAML applied (unchanged without it).
+def snap_tolerance(data: dict[str, Any], source: str | Path | None) -> float:
+    """The ``snap_angles:`` tolerance of a YAML description [rad]; 0.0 without the key.
 
-    The key is a tolerance in radians (at most SNAP_ANGLES_MAX): every fixed rotation of the
-    joints' origins and posts and of the tool within it of a multiple of pi/2 becomes that
-    multiple, so that its sine and cosine are exact (URDFs often write a quarter turn as
-    1.57079632679 or 1.5708, which costs every product through that frame its exact zeros).
-    The model then differs from the file by at most the tolerance per rotation; the largest
-    change and the joints concerned are recorded in the chain's info (manifest, exports).
+    With it, every fixed rotation of the chain (the joints' origins and posts, DH alpha, theta
+    and revolute offset, the tool; for a URDF the origins of the joints on the path from base
+    to tip) within the tolerance of a multiple of pi/2 becomes that multiple, so that its sine
+    and cosine are exact (URDFs often write a quarter turn as 1.57079632679 or 1.5708, which
+    costs every product through that frame its exact zeros). The model then differs from the
+    file by at most the tolerance per rotation; :func:`snap_note` records what changed in the
+    chain's info (manifest, exports), and the tolerance is part of the chain (its hash).
     """
     if "snap_angles" not in data:
+        return 0.0
+    return number(data["snap_angles"], source, "snap_angles", limit=SNAP_ANGLES_MAX, minimum=0.0)
+
+
+def snap_note(tol: float, changed: list[str], largest: float) -> tuple[str, str]:
+    """The chain's info entry saying what ``snap_angles: tol`` changed."""
+    return ("snap_angles", f"fixed rotations within {tol:g} rad of a quarter turn made exact: "
+            + (f"{', '.join(changed)} (largest change {largest:.2g} rad)" if changed else "none found"))
+
+
+def snap_angles(chain: Chain, tol: float) -> Chain:
+    """``chain`` with the fixed rotations of its joints (origins and posts) and of its tool
+    within ``tol`` of a quarter turn made exact (see :func:`snap_tolerance`); unchanged when
+    ``tol`` is 0."""
+    if not tol:
         return chain
-    tol = number(data["snap_angles"], source, "snap_angles", limit=SNAP_ANGLES_MAX, minimum=0.0)
     joints, changed, largest = [], [], 0.0
     for joint in chain.joints:
         origin, a = snap_quarter_turns(joint.origin, tol)
@@ -141,9 +157,8 @@ def snap_angles(chain: Chain, data: dict[str, Any], source: str | Path | None) -
     if c:
         changed.append("tool")
         largest = max(largest, c)
-    note = (f"fixed rotations within {tol:g} rad of a quarter turn made exact: "
-            + (f"{', '.join(changed)} (largest change {largest:.2g} rad)" if changed else "none found"))
-    return replace(chain, joints=tuple(joints), tool=tool, info=chain.info + (("snap_angles", note),))
+    return replace(chain, joints=tuple(joints), tool=tool, snap_angles=tol,
+                   info=chain.info + (snap_note(tol, changed, largest),))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -16,7 +16,7 @@ from typing import Any
 from .description import (ANGLE_MAX, INERTIA_MAX, INF, JOINT_MAX, LENGTH_MAX, MASS_MAX, MAX_JOINTS,
                           POSITION_LIMIT_MAX, Chain, Inertial, Joint, check_chain, check_inertial,
                           gravity_vector, inertia_mode, joint_name, mapping, number, snap_angles,
-                          vector3, yaml_inertia_hint)
+                          snap_tolerance, vector3, yaml_inertia_hint)
 from .errors import DescriptionError
 from .transforms import Step, xyz_rpy_steps
 
@@ -160,4 +160,4 @@ def read_dh(data: dict[str, Any], src: Path, name: str, inertia_check: str | Non
         name=name, kind=f"dh-{convention}", joints=tuple(joints), links=tuple(links), tool=tool,
         gravity=gravity, base_link="base", tip_link="tip",
         link_names=tuple(f"link{i + 1}" for i in range(len(joints))), source=str(src), info=info)
-    return check_chain(snap_angles(chain, data, src))
+    return check_chain(snap_angles(chain, snap_tolerance(data, src)))

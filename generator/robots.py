@@ -12,7 +12,7 @@ from typing import Any, Iterator, Mapping
 import yaml
 
 from .description import (URDF_INERTIA_HINT, Chain, check_robot_name, element_name, gravity_vector,
-                          inertia_mode, mapping, safe_name_suggestion, snap_angles, yaml_inertia_hint)
+                          inertia_mode, mapping, safe_name_suggestion, snap_tolerance, yaml_inertia_hint)
 from .dh import read_dh
 from .errors import DescriptionError, UnknownRobotError
 from .urdf import chain_from_urdf, joint_extras, parse_urdf
@@ -249,13 +249,13 @@ def _read(robot: str | Path, base: str | None, tip: str | None, inertia_check: s
             raise DescriptionError(path, "urdf", f"file {data['urdf']!r} not found next to the YAML")
         gravity = gravity_vector(data.get("gravity", [0.0, 0.0, -9.81]), path)
         mode = inertia_mode(data, path, inertia_check)
-        chain = chain_from_urdf(parse_urdf(urdf_path), name,
-                                base or _link_name(data.get("base"), path, "base"),
-                                tip or _link_name(data.get("tip"), path, "tip"), gravity,
-                                joint_extras(data.get("joints"), path), source=path,
-                                info=_info(data, path), inertia_check=mode,
-                                inertia_hint=yaml_inertia_hint(path))
-        return snap_angles(chain, data, path)
+        return chain_from_urdf(parse_urdf(urdf_path), name,
+                               base or _link_name(data.get("base"), path, "base"),
+                               tip or _link_name(data.get("tip"), path, "tip"), gravity,
+                               joint_extras(data.get("joints"), path), source=path,
+                               info=_info(data, path), inertia_check=mode,
+                               inertia_hint=yaml_inertia_hint(path),
+                               snap_angles=snap_tolerance(data, path))
     if base or tip:
         raise DescriptionError(path, "base/tip", "--base and --tip apply to URDF descriptions only")
     if "convention" not in data:

@@ -46,8 +46,9 @@ def cflags() -> list[str]:
     by rounding (fused multiply-add), about 1e-15 relative; no -ffast-math. The build key holds the
     CPU fingerprint, so such a build is never reused on another processor (see machine.py).
 
-    Two flags that change no result: -fno-math-errno (sin, cos and sqrt need not set errno, so
-    they are pure and sin/cos of one angle become one sincos) and -fno-semantic-interposition
+    Two flags that change no result: -fno-math-errno (sqrt, and libm's sin and cos where the
+    generated code falls back to them (csrc/robotgen_trig.h), need not set errno, so they are
+    pure: sqrt becomes one instruction) and -fno-semantic-interposition
     (CasADi's small global helpers such as casadi_sq are inlined although the code is
     position-independent; the libraries link with -Bsymbolic, so nothing could interpose them).
     """

@@ -21,9 +21,10 @@ from xml.etree.ElementTree import Element, ParseError
 
 from .description import (ANGLE_MAX, AXIS_MAX, INERTIA_MAX, INF, JOINT_MAX, LENGTH_MAX, MASS_MAX,
                           POSITION_LIMIT_MAX, URDF_INERTIA_HINT, Chain, Inertial, Joint, check_chain,
-                          check_inertial, element_name, number)
+                          check_inertial, element_name, number, snap_note)
 from .errors import DescriptionError
-from .transforms import Step, axis_angle_matrix, rpy_matrix, steps_matrix, xyz_rpy_steps
+from .transforms import (Step, axis_angle_matrix, rpy_matrix, snap_quarter_turns, steps_matrix,
+                         xyz_rpy_steps)
 
 MOVING = ("revolute", "continuous", "prismatic")
 KNOWN_TYPES = MOVING + ("fixed", "floating", "planar")
@@ -255,11 +256,15 @@ def chain_from_urdf(tree: UrdfTree, name: str, base: str | None = None, tip: str
                     gravity: tuple[float, float, float] = (0.0, 0.0, -9.81),
                     extras: dict[str, dict[str, float]] | None = None,
                     source: Path | None = None, info: tuple[tuple[str, str], ...] = (),
-                    inertia_check: str = "strict", inertia_hint: str = URDF_INERTIA_HINT) -> Chain:
+                    inertia_check: str = "strict", inertia_hint: str = URDF_INERTIA_HINT,
+                    snap_angles: float = 0.0) -> Chain:
     """Cut the chain from ``base`` to ``tip`` out of the tree; see the module docstring.
 
     inertia_check: mode of :func:`description.check_inertial`; inertia_hint: how the user
     relaxes it for the file at hand (a URDF given directly or a YAML wrapping it).
+    snap_angles: the rotations of the origins of the joints on the path (fixed ones included,
+    before their links are merged) within this tolerance of a quarter turn are made exact
+    (description.snap_tolerance).
     """
     src = source or tree.source
     base = base or tree.root
@@ -297,6 +302,16 @@ def chain_from_urdf(tree: UrdfTree, name: str, base: str | None = None, tip: str
         raise DescriptionError(src, f"joints.{off_chain[0]}", "armature and friction apply to the "
                                f"moving joints of the chain only: {', '.join(moving_on_path)}")
 
+    origins = {jname: tree.joints[jname].origin for jname in path}
+    snapped, largest = [], 0.0
+    if snap_angles:
+        for jname in path:
+            origins[jname], change = snap_quarter_turns(origins[jname], snap_angles)
+            if change:
+                snapped.append(jname)
+                largest = max(largest, change)
+        info = info + (snap_note(snap_angles, snapped, largest),)
+
     joints: list[Joint] = []
     chain_links: list[str] = []         # link moved by each chain joint
     pending: tuple[Step, ...] = ()      # fixed steps since the last moving joint
@@ -310,12 +325,12 @@ def chain_from_urdf(tree: UrdfTree, name: str, base: str | None = None, tip: str
             raise DescriptionError(src, f"{where}/mimic", "mimic joints on the chain are not "
                                    "supported; remove <mimic> or choose a tip before this joint")
         if j.type == "fixed":
-            pending = pending + j.origin
+            pending = pending + origins[jname]
             continue
         extra = extras.get(jname, {})
         joints.append(Joint(
             name=jname, kind="prismatic" if j.type == "prismatic" else "revolute",
-            origin=pending + j.origin, axis=j.axis, lower=j.lower, upper=j.upper,
+            origin=pending + origins[jname], axis=j.axis, lower=j.lower, upper=j.upper,
             velocity=j.velocity, effort=j.effort,
             armature=float(extra.get("armature", 0.0)),
             viscous=float(extra.get("viscous", j.damping)),
@@ -342,12 +357,13 @@ def chain_from_urdf(tree: UrdfTree, name: str, base: str | None = None, tip: str
             for jn in tree.children[cur]:
                 if jn in next_chain_joint:
                     continue
-                stack.append((tree.joints[jn].child, T @ steps_matrix(tree.joints[jn].origin)))
+                stack.append((tree.joints[jn].child,
+                              T @ steps_matrix(origins.get(jn, tree.joints[jn].origin))))
         inertials.append(merge(parts) if parts else Inertial())
 
     chain = Chain(name=name, kind="urdf", joints=tuple(joints), links=tuple(inertials), tool=tool,
                   gravity=gravity, base_link=base, tip_link=tip, link_names=tuple(chain_links),
-                  source=str(src), info=info)
+                  snap_angles=snap_angles, source=str(src), info=info)
     return check_chain(chain)
 
 

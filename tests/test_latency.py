@@ -51,13 +51,19 @@ def test_shared_sums_and_negations_are_kept():
     assert count_operations(g) <= count_operations(f)
 
 
-def test_generated_forward_dynamics(models):
-    """The panda's forward dynamics, as built (reassociated): same as its expression graph
-    before the pass, to rounding, with no more operations."""
-    from generator.casadi_functions import REASSOCIATED
+def test_forward_dynamics_as_built_against_the_graph_before_the_pass():
+    """Panda's forward dynamics as emitted (reassociated) against the same expression graph
+    before the pass: equal to rounding, no more operations, a shorter critical path."""
+    import generator
+    from generator.casadi_functions import REASSOCIATED, build_functions, core_expressions
+    from generator.derive import derive
     assert "forward_dynamics" in REASSOCIATED
-    robot = models("panda")
-    f = ca.Function.load(str(robot.folder / "casadi" / "forward_dynamics.casadi"))
-    g = latency.reassociate(f)
-    assert _same(f, g, np.random.default_rng(3)) < 1e-12
-    assert count_operations(g) <= count_operations(f)
+    dyn = derive(generator.read("panda"))
+    core = core_expressions(dyn)
+    s = core.symbols
+    before = ca.Function("fd", [s["q"], s["qd"], s["tau"]],
+                         [ca.densify(y) for y in core.outputs["forward_dynamics"]], {"cse": True})
+    after = build_functions(dyn)["forward_dynamics"].function
+    assert _same(before, after, np.random.default_rng(3)) < 1e-12
+    assert count_operations(after) <= count_operations(before)
+    assert latency.critical_path(after) < latency.critical_path(before)

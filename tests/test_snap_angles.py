@@ -14,7 +14,10 @@ import pytest
 
 import generator
 from generator.errors import DescriptionError
+from generator.locate import robots_dir
 from oracle import oracle_from_file
+
+ROBOTS = robots_dir()
 
 
 
@@ -24,26 +27,34 @@ def _relative(a: np.ndarray, b: np.ndarray) -> float:
 
 @pytest.fixture(scope="module")
 def snapped_sawyer(tmp_path_factory):
-    from generator.locate import robots_dir
     folder = tmp_path_factory.mktemp("snap")
     path = folder / "sawyer_snapped.yaml"
-    path.write_text(f"name: sawyer_snapped\nurdf: {robots_dir() / 'sawyer' / 'sawyer.urdf'}\n"
+    path.write_text(f"name: sawyer_snapped\nurdf: {ROBOTS / 'sawyer' / 'sawyer.urdf'}\n"
                     "base: base\ntip: right_hand\ngravity: [0.0, 0.0, -9.81]\nsnap_angles: 1.0e-9\n")
     return path, generator.load(path, out=folder / "build", verbose=False)
 
 
 def test_snapped_sawyer_matches_pinocchio_on_the_snapped_urdf(snapped_sawyer):
+    """Snapping moves sawyer's results by 1e-11 to 4e-11 relative, below the 1e-10 the other
+    comparisons with Pinocchio allow; so the build must agree with the snapped model to 1e-12
+    and differ from the unsnapped one by more, or the test could not tell them apart."""
     path, robot = snapped_sawyer
-    oracle = oracle_from_file(path)
+    snapped, raw = oracle_from_file(path), oracle_from_file(ROBOTS / "sawyer.yaml")
     rng = np.random.default_rng(11)
-    worst = 0.0
+    to_snapped, to_raw = 0.0, 0.0
     for _ in range(50):
         q, qd, qdd = (rng.uniform(-2.5, 2.5, robot.n) for _ in range(3))
-        worst = max(worst, _relative(robot.M(q), oracle.M(q)), _relative(robot.G(q), oracle.G(q)),
+        for oracle, worst in ((snapped, "snapped"), (raw, "raw")):
+            d = max(_relative(robot.M(q), oracle.M(q)), _relative(robot.G(q), oracle.G(q)),
                     _relative(robot.C(q, qd), oracle.C(q, qd)), _relative(robot.J(q), oracle.J(q)),
                     _relative(robot.Jdot(q, qd), oracle.Jdot(q, qd)),
                     _relative(robot.inverse_dynamics(q, qd, qdd), oracle.rnea(q, qd, qdd)))
-    assert worst < 1e-10
+            if worst == "snapped":
+                to_snapped = max(to_snapped, d)
+            else:
+                to_raw = max(to_raw, d)
+    assert to_snapped < 1e-12
+    assert to_raw > 5e-12
 
 
 def test_snapping_changes_the_model_by_what_was_snapped(snapped_sawyer, models):
@@ -94,6 +105,10 @@ def test_without_angles_to_snap_it_says_so(tmp_path):
                     " inertia: {ixx: 0.01, iyy: 0.01, izz: 0.01}}}\n")
     chain = generator.read(path)
     assert dict(chain.info)["snap_angles"].endswith("none found")
+    # the tolerance is part of the chain, so a cached build is not reused with another note
+    plain = tmp_path / "plain_without.yaml"
+    plain.write_text(path.read_text().replace("snap_angles: 1.0e-9\n", ""))
+    assert generator.read(plain).content_hash() != chain.content_hash()
 
 
 @pytest.mark.parametrize("value, message", [(-1e-9, ">= 0"), (0.01, "0.001"), ("'x'", "number"),

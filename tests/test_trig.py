@@ -1,6 +1,7 @@
 """The sine and cosine the generated C inlines (generator/csrc/robotgen_trig.h) against libm.
 
-The header is compiled as the generated files are (our compiler flags), and its results are
+The header is compiled as the generated files are (our compiler flags; also with the flags that
+make it fall back to libm), and its results are
 compared with Python's math.sin and math.cos (the platform's libm) argument by argument, in
 units in the last place of libm's result: random angles over several ranges, the arguments
 nearest to multiples of pi/2 (where the range reduction loses most), the fallback range, and
@@ -24,6 +25,7 @@ from generator import emit, toolchain  # noqa: E402
 
 WRAPPER = """
 #include "robotgen_trig.h"
+int inlined(void) { return ROBOTGEN_TRIG_INLINE; }
 void evaluate(const double* x, double* s, double* c, long n) {
   long i;
   for (i = 0; i < n; ++i) { s[i] = robotgen_sin(x[i]); c[i] = robotgen_cos(x[i]); }
@@ -31,15 +33,30 @@ void evaluate(const double* x, double* s, double* c, long n) {
 """
 
 
-@pytest.fixture(scope="module", params=["vector", "scalar"])
+VARIANTS = {
+    "vector": [],                                   # GCC/Clang compiling C: the two-lane path
+    "scalar": ["-DROBOTGEN_TRIG_SCALAR"],           # what other compilers and C++ get
+    # flags that would break the reduction (plain -O2 with them: without fused multiply-adds
+    # gcc folds the rounding shifter away): the header must fall back to libm
+    "fast-math": ["-O2", "-ffast-math"],
+    "associative-math": ["-O2", "-fassociative-math", "-fno-signed-zeros", "-fno-trapping-math"],
+}
+
+
+@pytest.fixture(scope="module", params=list(VARIANTS))
 def trig(request, tmp_path_factory):
-    """The header compiled with our flags: its vector path (GCC, Clang) or its plain C one."""
+    """The header compiled with our flags (plus a variant's) into a small library."""
     folder = tmp_path_factory.mktemp("trig")
     (folder / "wrapper.c").write_text(WRAPPER)
     lib = folder / "libtrig.so"
-    scalar = ["-DROBOTGEN_TRIG_SCALAR"] if request.param == "scalar" else []
-    subprocess.run([toolchain.compiler(), *toolchain.cflags(), *scalar, "-fPIC", "-shared",
-                    f"-I{emit.CSRC}", "-o", str(lib), str(folder / "wrapper.c"), "-lm"], check=True)
+    obj = folder / "wrapper.o"
+    flags = VARIANTS[request.param] if "-O2" in VARIANTS[request.param] else \
+        [*toolchain.cflags(), *VARIANTS[request.param]]
+    subprocess.run([toolchain.compiler(), *flags, "-fPIC",
+                    f"-I{emit.CSRC}", "-c", "-o", str(obj), str(folder / "wrapper.c")], check=True)
+    # linked without the variant's flags: a library linked with -ffast-math would switch this
+    # whole test process to flushing subnormals to zero (crtfastmath)
+    subprocess.run([toolchain.compiler(), "-shared", "-o", str(lib), str(obj), "-lm"], check=True)
     c_lib = ctypes.CDLL(str(lib))
     pointer = ctypes.POINTER(ctypes.c_double)
     c_lib.evaluate.argtypes = [pointer, pointer, pointer, ctypes.c_long]
@@ -49,7 +66,15 @@ def trig(request, tmp_path_factory):
         s, c = np.empty_like(x), np.empty_like(x)
         c_lib.evaluate(*(a.ctypes.data_as(pointer) for a in (x, s, c)), x.size)
         return s, c
+    evaluate.variant = request.param
+    evaluate.inlined = bool(c_lib.inlined())
     return evaluate
+
+
+def test_inlined_with_our_flags_and_libm_with_the_unsafe_ones(trig):
+    """The inlined path must be the one our builds get (a guard that turned it off would pass
+    every accuracy test with libm's own results), and libm's under the flags that break it."""
+    assert trig.inlined == (trig.variant in ("vector", "scalar"))
 
 
 def _ulps(got: np.ndarray, want: np.ndarray) -> float:
@@ -80,7 +105,7 @@ def test_nearest_to_multiples_of_half_pi(trig):
     assert _ulps(c, want_c) <= 2.0
 
 
-def test_fallback_and_special_values_are_libm(trig):
+def test_fallback_is_libm_and_special_values(trig):
     x = np.array([8.0e5, -8.0e5, 1e6, -3.5e12, 1e300, np.inf, -np.inf, np.nan])
     s, c = trig(x)
     want_s, want_c = _libm(x[:5])
@@ -90,6 +115,21 @@ def test_fallback_and_special_values_are_libm(trig):
     s, c = trig(np.array([0.0, -0.0]))
     np.testing.assert_array_equal(s, [0.0, 0.0])
     np.testing.assert_array_equal(c, [1.0, 1.0])
+    # sin(-0) may be +0 (the header says so: keeping the sign cost panda's J 4 %)
+
+
+@pytest.mark.parametrize("compiler_flags", [["-std=c89"], ["-std=c99", "-pedantic-errors"],
+                                            ["-x", "c++", "-std=c++17", "-pedantic-errors"]])
+def test_emitted_file_compiles_as_c89_c99_and_cpp(models, tmp_path, compiler_flags):
+    """C89 gets libm's sin and cos (no inline functions there); C++ the plain path."""
+    source = models("planar2").folder / "planar2_M.c"
+    cc = toolchain.compiler()
+    if "c++" in compiler_flags:
+        cc = "g++"
+    proc = subprocess.run([cc, *compiler_flags, "-c", str(source), "-o", str(tmp_path / "m.o")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "error" not in proc.stderr
 
 
 def test_emitted_functions_call_it(models):

@@ -14,19 +14,34 @@
  * |k| < 2^20); sin r and cos r by the minimax polynomials of fdlibm's k_sin.c and k_cos.c
  * (Sun Microsystems, 1993; their published coefficients); the quadrant k mod 4 picks and signs
  * the result without a branch. Beyond |x| = 8e5 (or for infinities and NaN) libm's sin and cos
- * take over. Within 2 ulp of glibc's results (tests/test_trig.py measures it); compiled with
- * -ffast-math, which reassociates the reduction, within 2 machine epsilons absolute.
+ * take over. Within 2 ulp of glibc's results (tests/test_trig.py measures it); one difference:
+ * sin(-0) is +0 (keeping the sign cost J 4 %).
+ *
+ * The reduction needs IEEE double arithmetic evaluated as written. Where that is not promised,
+ * robotgen_sin and robotgen_cos are libm's sin and cos: under -ffast-math or
+ * -fassociative-math (which reassociate the reduction), MSVC's /fp:fast, excess precision
+ * (FLT_EVAL_METHOD other than 0, x87), and C89 (no inline functions, no int64_t).
  */
 #ifndef ROBOTGEN_TRIG_H
 #define ROBOTGEN_TRIG_H
+#include <float.h>
 #include <math.h>
+
+/* FLT_EVAL_METHOD 0, 1 and 16 (ISO/IEC TS 18661-3, which GCC reports on CPUs with half-precision
+ * arithmetic) all evaluate double operations in double; 2 (x87) and -1 do not. */
+#if (defined(__cplusplus) || (defined(__STDC_VERSION__) && __STDC_VERSION__ >= 199901L)) && \
+    defined(FLT_EVAL_METHOD) && \
+    (FLT_EVAL_METHOD == 0 || FLT_EVAL_METHOD == 1 || FLT_EVAL_METHOD == 16) && \
+    !defined(__FAST_MATH__) && !defined(__ASSOCIATIVE_MATH__) && !defined(_M_FP_FAST) && \
+    !defined(ROBOTGEN_TRIG_LIBM)
+#define ROBOTGEN_TRIG_INLINE 1
 #include <stdint.h>
 #include <string.h>
 
 /* The sine (lane 0) and cosine (lane 1) polynomials in z = r^2, evaluated together: one vector
- * of two doubles where the compiler has them (GCC and Clang), else (or with ROBOTGEN_TRIG_SCALAR
- * defined) one after the other. */
-#if (defined(__GNUC__) || defined(__clang__)) && !defined(ROBOTGEN_TRIG_SCALAR)
+ * of two doubles where the compiler has them (GCC and Clang compiling C), else (C++, other
+ * compilers, or ROBOTGEN_TRIG_SCALAR defined) one after the other. */
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(__cplusplus) && !defined(ROBOTGEN_TRIG_SCALAR)
 typedef double robotgen_pair __attribute__((vector_size(16)));
 #define ROBOTGEN_PAIR(a, b) ((robotgen_pair){a, b})
 #define ROBOTGEN_SPLAT(z) ((robotgen_pair){z, z})
@@ -57,15 +72,11 @@ static inline double robotgen_trig(double x, int shift) {
   robotgen_pair zz, p;
   int64_t q;
   uint64_t sb, cb, pick, sign;
-#ifdef __FAST_MATH__
-  k = rint(x * INV_PIO2);            /* -ffast-math may fold the shifter's sum and difference */
-#else
   k = (x * INV_PIO2 + SHIFTER) - SHIFTER;   /* round to nearest, without a libm call */
-#endif
   r = ((x - k * P1) - k * P2) - k * P3;
   z = r * r;
   zz = ROBOTGEN_SPLAT(z);
-#if (defined(__GNUC__) || defined(__clang__)) && !defined(ROBOTGEN_TRIG_SCALAR)
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(__cplusplus) && !defined(ROBOTGEN_TRIG_SCALAR)
   p = K1 + zz * (K2 + zz * (K3 + zz * (K4 + zz * (K5 + zz * K6))));
 #else
   p = robotgen_fma_pair(zz, K1, robotgen_fma_pair(zz, K2, robotgen_fma_pair(zz, K3,
@@ -94,4 +105,9 @@ static inline double robotgen_cos(double x) {
   double y = robotgen_trig(x, 1);
   return fabs(x) < 8.0e5 ? y : cos(x);
 }
+#else
+#define ROBOTGEN_TRIG_INLINE 0
+#define robotgen_sin sin
+#define robotgen_cos cos
+#endif
 #endif
