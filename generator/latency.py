@@ -26,6 +26,7 @@ faster to 19 % slower), so they keep CasADi's association.
 from __future__ import annotations
 
 import heapq
+from dataclasses import dataclass
 from typing import Any
 
 import casadi as ca
@@ -37,33 +38,54 @@ _OTHER = 20
 _SUM = (ca.OP_ADD, ca.OP_SUB, ca.OP_NEG)
 
 
+@dataclass
+class _Graph:
+    """An SX Function's algorithm as nodes, one per instruction result."""
+
+    ops: list[int]                           # CasADi operation codes
+    args: list[tuple[int, ...]]              # operand nodes (none for inputs and constants)
+    values: list[Any]                        # (input, element) of an input, a constant's value
+    outputs: list[tuple[int, int, int]]      # (output, nonzero, node)
+    uses: list[int]                          # how many operations read each node
+
+
+def _graph(f: ca.Function) -> _Graph:
+    ops: list[int] = []
+    args: list[tuple[int, ...]] = []
+    values: list[Any] = []
+    outputs: list[tuple[int, int, int]] = []
+    slot: dict[int, int] = {}                # work-vector slot -> the node it holds now
+    for k in range(f.n_instructions()):
+        op = f.instruction_id(k)
+        if op == ca.OP_OUTPUT:
+            out, nz = f.instruction_output(k)
+            outputs.append((out, nz, slot[f.instruction_input(k)[0]]))
+            continue
+        ops.append(op)
+        if op == ca.OP_INPUT:
+            args.append(())
+            values.append(tuple(f.instruction_input(k)))
+        else:
+            args.append(tuple(slot[w] for w in f.instruction_input(k)))
+            values.append(f.instruction_constant(k) if op == ca.OP_CONST else None)
+        slot[f.instruction_output(k)[0]] = len(ops) - 1
+    uses = [0] * len(ops)
+    for operands in args:
+        for a in operands:
+            uses[a] += 1
+    return _Graph(ops, args, values, outputs, uses)
+
+
 def reassociate(f: ca.Function) -> ca.Function:
     """``f`` (an SX Function) with every sum reassociated for the shortest critical path."""
     if not f.is_a("SXFunction"):
         return f
-    ops, args, consts, outputs = [], [], [], []      # one node per instruction result
-    slot: dict[int, int] = {}
-    inputs = [f.sx_in(i) for i in range(f.n_in())]
-    for k in range(f.n_instructions()):
-        op = f.instruction_id(k)
-        if op == ca.OP_OUTPUT:
-            outputs.append((*f.instruction_output(k), slot[f.instruction_input(k)[0]]))
-            continue
-        if op == ca.OP_INPUT:
-            node_args: tuple[int, ...] = tuple(f.instruction_input(k))
-        else:
-            node_args = tuple(slot[w] for w in f.instruction_input(k))
-        ops.append(op)
-        args.append(node_args)
-        consts.append(f.instruction_constant(k) if op == ca.OP_CONST else None)
-        slot[f.instruction_output(k)[0]] = len(ops) - 1
-    uses = [0] * len(ops)
-    for node, op in enumerate(ops):
-        if op != ca.OP_INPUT:
-            for a in args[node]:
-                uses[a] += 1
+    g = _graph(f)
+    ops, args, outputs = g.ops, g.args, g.outputs
+    uses = list(g.uses)
     for _, _, node in outputs:
         uses[node] += 2                      # an output is never absorbed into another sum
+    inputs = [f.sx_in(i) for i in range(f.n_in())]
 
     absorbed = [False] * len(ops)            # a sum only its (single) parent sum reads
     for node, op in enumerate(ops):
@@ -139,9 +161,10 @@ def reassociate(f: ca.Function) -> ca.Function:
             continue
         a = args[node]
         if op == ca.OP_INPUT:
-            built[node], ready[node] = inputs[a[0]].nz[a[1]], _LATENCY[op]
+            i, nz = g.values[node]
+            built[node], ready[node] = inputs[i].nz[nz], _LATENCY[op]
         elif op == ca.OP_CONST:
-            built[node], ready[node] = ca.SX(consts[node]), 0.0
+            built[node], ready[node] = ca.SX(g.values[node]), 0.0
         elif op in _SUM:
             built[node], ready[node] = rebuild_sum(node)
         else:
@@ -163,20 +186,8 @@ def reassociate(f: ca.Function) -> ca.Function:
 def critical_path(f: ca.Function) -> float:
     """The longest chain of dependent operations of an SX Function, in the cycles of the model
     above (an addition consuming a product nothing else uses counts as one fused step)."""
-    ops, args, slot, outputs = [], [], {}, []
-    for k in range(f.n_instructions()):
-        op = f.instruction_id(k)
-        if op == ca.OP_OUTPUT:
-            outputs.append(slot[f.instruction_input(k)[0]])
-            continue
-        ops.append(op)
-        args.append(() if op in (ca.OP_INPUT, ca.OP_CONST)
-                    else tuple(slot[w] for w in f.instruction_input(k)))
-        slot[f.instruction_output(k)[0]] = len(ops) - 1
-    uses = [0] * len(ops)
-    for a in args:
-        for x in a:
-            uses[x] += 1
+    g = _graph(f)
+    ops, args, uses = g.ops, g.args, g.uses
     ready = [0.0] * len(ops)
     for node, op in enumerate(ops):
         a = args[node]
@@ -187,4 +198,4 @@ def critical_path(f: ca.Function) -> float:
             ready[node] = max(ready[other], *(ready[x] for x in args[product])) + _LATENCY[ca.OP_ADD]
         else:
             ready[node] = max((ready[x] for x in a), default=0.0) + _LATENCY.get(op, _OTHER)
-    return max((ready[node] for node in outputs), default=0.0)
+    return max((ready[node] for _, _, node in g.outputs), default=0.0)
