@@ -125,7 +125,7 @@ def snap_tolerance(data: dict[str, Any], source: str | Path | None) -> float:
     to tip) within the tolerance of a multiple of pi/2 becomes that multiple, so that its sine
     and cosine are exact (URDFs often write a quarter turn as 1.57079632679 or 1.5708, which
     costs every product through that frame its exact zeros). The model then differs from the
-    file by at most the tolerance per rotation; :func:`snap_note` records what changed in the
+    file by at most the tolerance per rotation; :func:`snap_steps` records what changed in the
     chain's info (manifest, exports), and the tolerance is part of the chain (its hash).
     """
     if "snap_angles" not in data:
@@ -133,10 +133,20 @@ def snap_tolerance(data: dict[str, Any], source: str | Path | None) -> float:
     return number(data["snap_angles"], source, "snap_angles", limit=SNAP_ANGLES_MAX, minimum=0.0)
 
 
-def snap_note(tol: float, changed: list[str], largest: float) -> tuple[str, str]:
-    """The chain's info entry saying what ``snap_angles: tol`` changed."""
-    return ("snap_angles", f"fixed rotations within {tol:g} rad of a quarter turn made exact: "
+def snap_steps(named: list[tuple[str, tuple[Step, ...]]], tol: float
+               ) -> tuple[list[tuple[Step, ...]], tuple[str, str]]:
+    """Each (name, steps) of ``named`` with its rotations within ``tol`` of a quarter turn made
+    exact (transforms.snap_quarter_turns), and the chain's info entry saying what changed."""
+    out, changed, largest = [], [], 0.0
+    for name, steps in named:
+        snapped, change = snap_quarter_turns(steps, tol)
+        out.append(snapped)
+        if change:
+            changed += [name] if name not in changed else []
+            largest = max(largest, change)
+    note = (f"fixed rotations within {tol:g} rad of a quarter turn made exact: "
             + (f"{', '.join(changed)} (largest change {largest:.2g} rad)" if changed else "none found"))
+    return out, ("snap_angles", note)
 
 
 def snap_angles(chain: Chain, tol: float) -> Chain:
@@ -145,20 +155,11 @@ def snap_angles(chain: Chain, tol: float) -> Chain:
     ``tol`` is 0."""
     if not tol:
         return chain
-    joints, changed, largest = [], [], 0.0
-    for joint in chain.joints:
-        origin, a = snap_quarter_turns(joint.origin, tol)
-        post, b = snap_quarter_turns(joint.post, tol)
-        if a or b:
-            changed.append(joint.name)
-            largest = max(largest, a, b)
-        joints.append(replace(joint, origin=origin, post=post))
-    tool, c = snap_quarter_turns(chain.tool, tol)
-    if c:
-        changed.append("tool")
-        largest = max(largest, c)
-    return replace(chain, joints=tuple(joints), tool=tool, snap_angles=tol,
-                   info=chain.info + (snap_note(tol, changed, largest),))
+    named = [(j.name, steps) for j in chain.joints for steps in (j.origin, j.post)]
+    snapped, note = snap_steps(named + [("tool", chain.tool)], tol)
+    joints = tuple(replace(j, origin=snapped[2 * k], post=snapped[2 * k + 1])
+                   for k, j in enumerate(chain.joints))
+    return replace(chain, joints=joints, tool=snapped[-1], snap_angles=tol, info=chain.info + (note,))
 
 
 # ---------------------------------------------------------------------------------------------

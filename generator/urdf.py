@@ -21,10 +21,9 @@ from xml.etree.ElementTree import Element, ParseError
 
 from .description import (ANGLE_MAX, AXIS_MAX, INERTIA_MAX, INF, JOINT_MAX, LENGTH_MAX, MASS_MAX,
                           POSITION_LIMIT_MAX, URDF_INERTIA_HINT, Chain, Inertial, Joint, check_chain,
-                          check_inertial, element_name, number, snap_note)
+                          check_inertial, element_name, number, snap_steps)
 from .errors import DescriptionError
-from .transforms import (Step, axis_angle_matrix, rpy_matrix, snap_quarter_turns, steps_matrix,
-                         xyz_rpy_steps)
+from .transforms import Step, axis_angle_matrix, rpy_matrix, steps_matrix, xyz_rpy_steps
 
 MOVING = ("revolute", "continuous", "prismatic")
 KNOWN_TYPES = MOVING + ("fixed", "floating", "planar")
@@ -303,14 +302,10 @@ def chain_from_urdf(tree: UrdfTree, name: str, base: str | None = None, tip: str
                                f"moving joints of the chain only: {', '.join(moving_on_path)}")
 
     origins = {jname: tree.joints[jname].origin for jname in path}
-    snapped, largest = [], 0.0
     if snap_angles:
-        for jname in path:
-            origins[jname], change = snap_quarter_turns(origins[jname], snap_angles)
-            if change:
-                snapped.append(jname)
-                largest = max(largest, change)
-        info = info + (snap_note(snap_angles, snapped, largest),)
+        snapped, note = snap_steps(list(origins.items()), snap_angles)
+        origins = dict(zip(origins, snapped))
+        info = info + (note,)
 
     joints: list[Joint] = []
     chain_links: list[str] = []         # link moved by each chain joint
