@@ -147,7 +147,12 @@ def native_library(lib: Path, prefix: str, names: list[str], repeats: int,
             path.write_text(" ".join(f"{x:.17g}" for x in np.ravel(values)) + "\n")
             options += ["--fixed", name, str(path)]
         out = run([str(our_harness()), *options, str(Path(lib).resolve()), prefix, str(repeats), *names])
-    return {line.split()[0]: float(line.split()[1]) * 1e-9 for line in out.splitlines()}
+    return harness_times(out)
+
+
+def harness_times(text: str) -> dict[str, float]:
+    """bench/harness.c's output as {name: median seconds per call}."""
+    return {line.split()[0]: float(line.split()[1]) * 1e-9 for line in text.splitlines()}
 
 
 def pin_prefix() -> Path | None:
@@ -405,7 +410,7 @@ def peer_native(oracle: Any, states: list, exe: Path, rounds: int, repeats: int,
         for _ in range(rounds):
             text = run([str(our_harness()), "--against", str(lib), "peer", str(ours_lib), model.name,
                         str(repeats), *peer.QUANTITIES])
-            times = {line.split()[0]: float(line.split()[1]) * 1e-9 for line in text.splitlines()}
+            times = harness_times(text)
             own.append({k: v for k, v in times.items() if not k.startswith("against:")})
             theirs.append({k[len("against:"):]: v for k, v in times.items() if k.startswith("against:")})
     return ops, deviation, theirs, own

@@ -16,6 +16,7 @@ Writes, into a temporary folder that is moved into place only when everything su
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -105,8 +106,12 @@ def _inline_trig(source: str) -> str:
     if not _TRIG_CALL.search(source) or _MATH_INCLUDE not in source:
         return source
     source = _TRIG_CALL.sub(lambda m: f"robotgen_{m.group(1)}(", source)
-    trig = (CSRC / TRIG_HEADER).read_text()
-    return source.replace(_MATH_INCLUDE, _MATH_INCLUDE + "\n" + trig, 1)
+    return source.replace(_MATH_INCLUDE, _MATH_INCLUDE + "\n" + _trig_header(), 1)
+
+
+@functools.lru_cache(maxsize=1)
+def _trig_header() -> str:
+    return (CSRC / TRIG_HEADER).read_text()
 
 
 def write_c(robot: str, specs: dict[str, FunctionSpec], folder: Path, banner: str) -> list[str]:
