@@ -395,14 +395,18 @@ def time_generation(robot: str) -> dict[str, float]:
 
 
 def peer_native(oracle: Any, states: list, exe: Path, rounds: int, repeats: int, model: Any
-                ) -> tuple[dict[str, int], float, list[dict[str, float]], list[dict[str, float]]]:
+                ) -> tuple[dict[str, int], float, list[dict[str, float]], list[dict[str, float]],
+                           dict[str, float]]:
     """(operation counts, deviation from Python Pinocchio, native seconds per call of each
-    quantity of the peer and of ours, one dict per round) of the Pinocchio-CasADi peer
-    (bench/peer.py) on the oracle's model, compiled with our builds' flags. bench/harness.c
-    times both libraries sample by sample in alternation (--against), so that a slow spell of
-    the shared machine falls on both sides alike."""
+    quantity of the peer and of ours, one dict per round, and the critical path of each peer
+    function in generator/latency.py's model) of the Pinocchio-CasADi peer (bench/peer.py) on
+    the oracle's model, compiled with our builds' flags. bench/harness.c times both libraries
+    sample by sample in alternation (--against), so that a slow spell of the shared machine
+    falls on both sides alike."""
     from generator.casadi_functions import count_operations
+    from generator.latency import critical_path
     functions, ops, deviation = peer.peer_results(exe, oracle, states, write_pin_model, count_operations)
+    paths = {k: critical_path(f.expand() if f.is_a("MXFunction") else f) for k, f in functions.items()}
     ours_lib = (model.folder / f"lib{model.name}.so").resolve()
     theirs, own = [], []
     with tempfile.TemporaryDirectory() as tmp:
@@ -413,15 +417,15 @@ def peer_native(oracle: Any, states: list, exe: Path, rounds: int, repeats: int,
             times = harness_times(text)
             own.append({k: v for k, v in times.items() if not k.startswith("against:")})
             theirs.append({k[len("against:"):]: v for k, v in times.items() if k.startswith("against:")})
-    return ops, deviation, theirs, own
+    return ops, deviation, theirs, own, paths
 
 
 def bench_peer(res: RobotResult, oracle: Any, states: list, exe: Path, rounds: int,
                repeats: int, model: Any) -> None:
     """Operation counts, agreement and native times (ours and the peer's, timed together;
     medians over the rounds) of the Pinocchio-CasADi peer (bench/peer.py) on the oracle's model."""
-    res.peer_ops, res.peer_deviation, theirs, own = peer_native(oracle, states, exe, rounds,
-                                                                repeats, model)
+    res.peer_ops, res.peer_deviation, theirs, own, _ = peer_native(oracle, states, exe, rounds,
+                                                                   repeats, model)
     res.peer_c, res.peer_ours_c = median_of_rounds(theirs), median_of_rounds(own)
 
 

@@ -11,7 +11,8 @@ and, from Python, the median call time of ours and of Pinocchio's call for the s
 exponent p of a least-squares fit t ~ n^p over the measured n, for ops and for both call times.
 With --peer, also the Pinocchio-CasADi peer of bench/peer.py on every chain (Pinocchio's
 algorithms on casadi::SX, cse, compiled with our flags): its operation counts and the native
-times of both sides (bench/harness.c), as ratios ours / peer (issue 11's 0.8 target).
+times of both sides (bench/harness.c), as ratios ours / peer (issue 11's 0.8 target), and the
+critical path of both in the latency model of generator/latency.py.
 """
 
 from __future__ import annotations
@@ -80,21 +81,25 @@ def exponent(ns: list[int], values: list[float]) -> float:
     return float(np.polyfit(np.log(ns), np.log(values), 1)[0])
 
 
-def peer_ratios(model, path: Path, exe: Path, rounds: int = 3) -> dict[str, tuple[float, float]]:
+def peer_ratios(model, path: Path, exe: Path, rounds: int = 3
+                ) -> tuple[dict[str, tuple[float, float]], dict[str, tuple[float, float]]]:
     """{quantity: (ops ours / peer, native time ours / peer)} of one chain (bench/run.py's
     harnesses, both sides timed together, medians over ``rounds``; the peer checked against
-    Python Pinocchio)."""
+    Python Pinocchio), and {quantity: (our critical path, the peer's)} in the latency model of
+    generator/latency.py [cycles]."""
+    from generator.latency import critical_path
     import run  # bench/run.py
     from oracle import oracle_from_file
     oracle = oracle_from_file(path)
     rng = np.random.default_rng(7)
     states = [tuple(rng.uniform(-1, 1, model.n) for _ in range(3)) for _ in range(64)]
-    ops, deviation, theirs, own = run.peer_native(oracle, states, exe, rounds, 501, model)
+    ops, deviation, theirs, own, peer_paths = run.peer_native(oracle, states, exe, rounds, 501, model)
     if deviation > 1e-9:
         raise RuntimeError(f"{model.name}: the peer deviates from Python Pinocchio by {deviation:.1e}")
     peer_times, ours = run.median_of_rounds(theirs), run.median_of_rounds(own)
     own_ops = model.operations()
-    return {k: (own_ops[k] / ops[k], ours[k] / peer_times[k]) for k in ops}
+    paths = {k: (critical_path(model.casadi(k)), peer_paths[k]) for k in ops}
+    return {k: (own_ops[k] / ops[k], ours[k] / peer_times[k]) for k in ops}, paths
 
 
 def measure(n: int, folder: Path, repeats: int, timed: bool, peer_exe: Path | None = None
@@ -124,7 +129,7 @@ def measure(n: int, folder: Path, repeats: int, timed: bool, peer_exe: Path | No
             theirs = median_call(PIN[name], env, repeats)
         out[name] = (ops[name], ours, theirs)
     if peer_exe is not None:
-        out["peer"] = peer_ratios(model, path, peer_exe)  # type: ignore[assignment]
+        out["peer"], out["paths"] = peer_ratios(model, path, peer_exe)  # type: ignore[assignment]
     return out
 
 
@@ -176,6 +181,10 @@ def main(argv: list[str] | None = None) -> int:
             worst = max(max(p) for p in pairs)
             print(f"{name:17s}" + "".join(f"{f'{a:.2f} / {b:.2f}':>16s}" for a, b in pairs)
                   + f"   {worst:.2f}")
+        print("\ncritical path in generator/latency.py's model [cycles], ours / peer")
+        for name in FUNCTIONS:
+            print(f"{name:17s}" + "".join(f"{f'{a:.0f} / {b:.0f}':>16s}"
+                                          for a, b in (results[n]["paths"][name] for n in ns)))  # type: ignore[index]
     return 0
 
 

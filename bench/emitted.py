@@ -1,0 +1,142 @@
+"""What the emitted C's own rewrites buy, natively: the inlined sine and cosine and the
+reassociated sums of forward dynamics, each against the same code without it.
+
+    python bench/emitted.py [ROBOT ...] [--chains 2,7,20] [--repeats N]
+
+For each robot (a name in robots/ or a YAML; default panda ur5 sawyer) and each synthetic chain
+of bench/scaling.py:
+
+* **trig**: the build's own C files compiled twice with our flags, as built and with
+  -DROBOTGEN_TRIG_LIBM (generator/csrc/robotgen_trig.h then calls libm's sin and cos), and
+  timed sample by sample in one process (bench/harness.c --against). Prints the change of
+  each function's median time, inlined against libm (negative: the inlined version is faster).
+* **reassociation**: forward dynamics emitted from the derivation with and without
+  generator/latency.py's pass (otherwise the same emission and flags), timed the same way; with
+  the operation counts and the latency model's critical path (latency.critical_path) of both.
+
+Each figure is the median of three harness runs. Speed lives here, not in the tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "bench"))
+
+import casadi as ca  # noqa: E402
+
+import generator  # noqa: E402
+import run  # noqa: E402  (bench/run.py: the harness and its parser)
+import scaling  # noqa: E402
+from generator import emit, latency, toolchain  # noqa: E402
+from generator.casadi_functions import build_functions, core_expressions, count_operations  # noqa: E402
+from generator.derive import derive  # noqa: E402
+
+FUNCTIONS = ("M", "C", "G", "J", "Jdot", "inverse_dynamics", "forward_dynamics")
+ROUNDS = 3
+
+
+def paired(lib_a: Path, prefix_a: str, lib_b: Path, prefix_b: str, names: list[str],
+           repeats: int) -> tuple[dict[str, float], dict[str, float]]:
+    """Median seconds per call of ``names`` in two libraries, timed together (ROUNDS runs)."""
+    a_rounds, b_rounds = [], []
+    for _ in range(ROUNDS):
+        times = run.harness_times(run.run([str(run.our_harness()), "--against", str(lib_b), prefix_b,
+                                           str(lib_a), prefix_a, str(repeats), *names]))
+        a_rounds.append({k: v for k, v in times.items() if not k.startswith("against:")})
+        b_rounds.append({k[len("against:"):]: v for k, v in times.items() if k.startswith("against:")})
+    return run.median_of_rounds(a_rounds), run.median_of_rounds(b_rounds)
+
+
+def library(folder: Path, robot: str, sources: list[str], tag: str, defines: list[str]) -> Path:
+    """lib<robot>_<tag>.so: the files ``sources`` of ``folder`` compiled with our flags plus
+    ``defines``."""
+    cc, flags = toolchain.compiler(), toolchain.cflags()
+    objects = [folder / f"{Path(src).stem}_{tag}.o" for src in sources]
+    toolchain.run_all([[cc, *flags, *defines, "-fPIC", "-c", "-o", str(obj), str(folder / src)]
+                       for src, obj in zip(sources, objects)], robot)
+    lib = folder / f"lib{robot}_{tag}.so"
+    toolchain.run_all([[cc, *flags, "-shared", "-o", str(lib), *map(str, objects), "-lm"]], robot)
+    return lib
+
+
+def trig_change(model, repeats: int) -> dict[str, float]:
+    """{function: inlined time / libm time - 1} for the build of ``model``."""
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        sources = [f"{model.name}_{name}.c" for name in FUNCTIONS]
+        for src in sources:
+            (folder / src).write_bytes((model.folder / src).read_bytes())
+            header = Path(src).with_suffix(".h").name
+            (folder / header).write_bytes((model.folder / header).read_bytes())
+        inlined = library(folder, model.name, sources, "inlined", [])
+        libm = library(folder, model.name, sources, "libm", ["-DROBOTGEN_TRIG_LIBM"])
+        a, b = paired(inlined, model.name, libm, model.name, list(FUNCTIONS), repeats)
+    return {k: a[k] / b[k] - 1 for k in FUNCTIONS}
+
+
+def reassociation(chain, repeats: int) -> tuple[float, tuple[int, int], tuple[float, float]]:
+    """(time with the pass / without - 1, operations without / with, critical paths without /
+    with) of the chain's forward dynamics."""
+    dyn = derive(chain)
+    spec = build_functions(dyn)["forward_dynamics"]           # as built: reassociated
+    core = core_expressions(dyn)
+    s = core.symbols
+    plain = ca.Function(spec.function.name(), [s["q"], s["qd"], s["tau"]],
+                        [ca.densify(y) for y in core.outputs["forward_dynamics"]],
+                        spec.function.name_in(), spec.function.name_out(), {"cse": True})
+    with tempfile.TemporaryDirectory() as tmp:
+        libs = {}
+        for tag, f in (("with", spec.function), ("without", plain)):
+            folder = Path(tmp) / tag
+            folder.mkdir()
+            files = emit.write_c(chain.name, {"forward_dynamics": dataclasses.replace(spec, function=f)},
+                                 folder, "bench/emitted.py")
+            libs[tag] = library(folder, chain.name, [x for x in files if x.endswith(".c")], tag, [])
+        a, b = paired(libs["with"], chain.name, libs["without"], chain.name, ["forward_dynamics"], repeats)
+    return (a["forward_dynamics"] / b["forward_dynamics"] - 1,
+            (count_operations(plain), count_operations(spec.function)),
+            (latency.critical_path(plain), latency.critical_path(spec.function)))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("robots", nargs="*", default=["panda", "ur5", "sawyer"])
+    parser.add_argument("--chains", default="2,7,20", help="synthetic chains (bench/scaling.py)")
+    parser.add_argument("--repeats", type=int, default=1001, help="harness samples per run")
+    args = parser.parse_args(argv)
+    with tempfile.TemporaryDirectory() as tmp:
+        targets = [(r, r) for r in args.robots]
+        for n in [int(x) for x in args.chains.split(",") if x]:
+            path = Path(tmp) / f"chain{n}.yaml"
+            path.write_text(scaling.chain_yaml(n))
+            targets.append((f"chain{n}", path))
+        print("inlined sin/cos against libm's (the same C files): change of the median native time")
+        print(f"{'robot':10s}" + "".join(f"{f:>18s}" for f in FUNCTIONS))
+        rows = []
+        for label, robot in targets:
+            model = generator.load(robot, out=Path(tmp) / "build", verbose=False) \
+                if isinstance(robot, Path) else generator.load(robot, verbose=False)
+            change = trig_change(model, args.repeats)
+            print(f"{label:10s}" + "".join(f"{100 * change[f]:>17.1f}%" for f in FUNCTIONS), flush=True)
+            rows.append((label, robot))
+        print("\nforward dynamics with latency.reassociate against without: change of the median native "
+              "time; operations and critical path (model cycles), without -> with")
+        for label, robot in rows:
+            chain = generator.read(robot)
+            change, ops, paths = reassociation(chain, args.repeats)
+            print(f"{label:10s} {100 * change:6.1f}%   ops {ops[0]} -> {ops[1]}   "
+                  f"critical path {paths[0]:.0f} -> {paths[1]:.0f}", flush=True)
+    print(f"\nmedians of {ROUNDS} runs of bench/harness.c --against, {args.repeats} samples each; "
+          f"flags {' '.join(toolchain.cflags())}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
