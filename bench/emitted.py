@@ -10,9 +10,10 @@ of bench/scaling.py:
   -DROBOTGEN_TRIG_LIBM (generator/csrc/robotgen_trig.h then calls libm's sin and cos), and
   timed sample by sample in one process (bench/harness.c --against). Prints the change of
   each function's median time, inlined against libm (negative: the inlined version is faster).
-* **reassociation**: forward dynamics emitted from the derivation with and without
+* **reassociation**: every function emitted from the derivation with and without
   generator/latency.py's pass (otherwise the same emission and flags), timed the same way; with
   the operation counts and the latency model's critical path (latency.critical_path) of both.
+  This is what casadi_functions.REASSOCIATED (forward dynamics only) was chosen from.
 
 Each figure is the median of three harness runs. Speed lives here, not in the tests.
 """
@@ -35,7 +36,9 @@ import generator  # noqa: E402
 import run  # noqa: E402  (bench/run.py: the harness and its parser)
 import scaling  # noqa: E402
 from generator import emit, latency, toolchain  # noqa: E402
-from generator.casadi_functions import build_functions, core_expressions, count_operations  # noqa: E402
+from generator.casadi_functions import (REASSOCIATED, build_functions, core_expressions,  # noqa: E402
+                                         count_operations)
+from generator.functions import FUNCTIONS as FUNCTION_DEFS  # noqa: E402
 from generator.derive import derive  # noqa: E402
 
 FUNCTIONS = ("M", "C", "G", "J", "Jdot", "inverse_dynamics", "forward_dynamics")
@@ -81,28 +84,36 @@ def trig_change(model, repeats: int) -> dict[str, float]:
     return {k: a[k] / b[k] - 1 for k in FUNCTIONS}
 
 
-def reassociation(chain, repeats: int) -> tuple[float, tuple[int, int], tuple[float, float]]:
-    """(time with the pass / without - 1, operations without / with, critical paths without /
-    with) of the chain's forward dynamics."""
+def reassociation(chain, repeats: int) -> dict[str, tuple[float, int, int, float, float]]:
+    """{function: (time with the pass / without - 1, operations without, with, critical paths
+    without, with)} of the chain's functions (casadi_functions.REASSOCIATED says which the
+    builds reassociate)."""
     dyn = derive(chain)
-    spec = build_functions(dyn)["forward_dynamics"]           # as built: reassociated
+    specs = build_functions(dyn)
     core = core_expressions(dyn)
-    s = core.symbols
-    plain = ca.Function(spec.function.name(), [s["q"], s["qd"], s["tau"]],
-                        [ca.densify(y) for y in core.outputs["forward_dynamics"]],
-                        spec.function.name_in(), spec.function.name_out(), {"cse": True})
+    inputs = {name: [core.symbols[a.name] for a in d.inputs] for name, d in
+              ((d.name, d) for d in FUNCTION_DEFS if d.name in FUNCTIONS)}
+    out = {}
     with tempfile.TemporaryDirectory() as tmp:
-        libs = {}
-        for tag, f in (("with", spec.function), ("without", plain)):
+        libs, versions = {}, {}
+        for tag in ("with", "without"):
+            for name in FUNCTIONS:
+                spec = specs[name]
+                plain = ca.Function(spec.function.name(), inputs[name],
+                                    [ca.densify(y) for y in core.outputs[name]],
+                                    spec.function.name_in(), spec.function.name_out(), {"cse": True})
+                versions[tag, name] = latency.reassociate(plain) if tag == "with" else plain
             folder = Path(tmp) / tag
             folder.mkdir()
-            files = emit.write_c(chain.name, {"forward_dynamics": dataclasses.replace(spec, function=f)},
-                                 folder, "bench/emitted.py")
+            files = emit.write_c(chain.name, {name: dataclasses.replace(specs[name], function=versions[tag, name])
+                                              for name in FUNCTIONS}, folder, "bench/emitted.py")
             libs[tag] = library(folder, chain.name, [x for x in files if x.endswith(".c")], tag, [])
-        a, b = paired(libs["with"], chain.name, libs["without"], chain.name, ["forward_dynamics"], repeats)
-    return (a["forward_dynamics"] / b["forward_dynamics"] - 1,
-            (count_operations(plain), count_operations(spec.function)),
-            (latency.critical_path(plain), latency.critical_path(spec.function)))
+        a, b = paired(libs["with"], chain.name, libs["without"], chain.name, list(FUNCTIONS), repeats)
+    for name in FUNCTIONS:
+        plain, re = versions["without", name], versions["with", name]
+        out[name] = (a[name] / b[name] - 1, count_operations(plain), count_operations(re),
+                     latency.critical_path(plain), latency.critical_path(re))
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -126,13 +137,19 @@ def main(argv: list[str] | None = None) -> int:
             change = trig_change(model, args.repeats)
             print(f"{label:10s}" + "".join(f"{100 * change[f]:>17.1f}%" for f in FUNCTIONS), flush=True)
             rows.append((label, robot))
-        print("\nforward dynamics with latency.reassociate against without: change of the median native "
-              "time; operations and critical path (model cycles), without -> with")
+        print("\nlatency.reassociate applied against not: change of the median native time "
+              f"(the builds apply it to: {', '.join(sorted(REASSOCIATED))})")
+        print(f"{'robot':10s}" + "".join(f"{f:>18s}" for f in FUNCTIONS))
+        paths = []
         for label, robot in rows:
-            chain = generator.read(robot)
-            change, ops, paths = reassociation(chain, args.repeats)
-            print(f"{label:10s} {100 * change:6.1f}%   ops {ops[0]} -> {ops[1]}   "
-                  f"critical path {paths[0]:.0f} -> {paths[1]:.0f}", flush=True)
+            result = reassociation(generator.read(robot), args.repeats)
+            print(f"{label:10s}" + "".join(f"{100 * result[f][0]:>17.1f}%" for f in FUNCTIONS), flush=True)
+            paths.append((label, result))
+        print("\noperations | critical path (latency model cycles), without -> with the pass")
+        print(f"{'robot':10s}" + "".join(f"{f:>24s}" for f in FUNCTIONS))
+        for label, result in paths:
+            print(f"{label:10s}" + "".join(f"{f'{r[1]}->{r[2]} | {r[3]:.0f}->{r[4]:.0f}':>24s}"
+                                           for r in (result[f] for f in FUNCTIONS)))
     print(f"\nmedians of {ROUNDS} runs of bench/harness.c --against, {args.repeats} samples each; "
           f"flags {' '.join(toolchain.cflags())}")
     return 0

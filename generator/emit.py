@@ -164,8 +164,8 @@ def compile_library(robot: str, folder: Path, sources: list[str], extension: str
         compiles.append([cc, *flags, "-fPIC", *extra, "-c", "-o", str(obj[name]),
                          str(folder / f"{name}.c")])
     # the longest compiles first, so that the last compiler to finish started early: the
-    # extension first (its few lines include the Python and NumPy headers: 0.34 s for panda, a
-    # third of the total, where its file size would have started it last), then by file size
+    # extension first (its few lines include the Python and NumPy headers, among the longest
+    # compiles, where its file size would have started it last), then by file size
     compiles.sort(key=lambda cmd: (Path(cmd[-1]).stem != f"{robot}_pyext", -os.path.getsize(cmd[-1])))
     toolchain.run_all(compiles, robot)
     functions = [str(obj[Path(s).stem]) for s in sources]

@@ -16,11 +16,11 @@ negations, in another association), so every operation count is unchanged or sma
 differ from the original association by rounding only.
 
 Where it is used (casadi_functions.REASSOCIATED): forward dynamics, whose triangular solves make
-long dependent sums. Measured natively against the same function unchanged (paired samples of
-bench/harness.c --against): 8-14 % faster on panda, ur5, sawyer and a 7-joint chain, 1 % on a
-14-joint chain (articulated-body form). On the other functions, which are bound by the number of
-operations more than by their chains, the results were mixed (Jdot 1-9 % slower, C from 5 %
-faster to 19 % slower), so they keep CasADi's association.
+long dependent sums. `python bench/emitted.py` measures every function with and without the pass
+(paired native samples): forward dynamics 7-17 % faster on panda, ur5, sawyer and a 7-joint
+chain, 1 % on a 20-joint one (articulated-body form). The others, bound by their number of
+operations more than by their chains, were mixed (Jdot slower everywhere, J 15 % slower on
+sawyer), so they keep CasADi's association.
 """
 
 from __future__ import annotations

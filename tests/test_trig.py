@@ -36,6 +36,7 @@ void evaluate(const double* x, double* s, double* c, long n) {
 VARIANTS = {
     "vector": [],                                   # GCC/Clang compiling C: the two-lane path
     "scalar": ["-DROBOTGEN_TRIG_SCALAR"],           # what other compilers and C++ get
+    "libm requested": ["-DROBOTGEN_TRIG_LIBM"],     # bench/emitted.py's baseline
     # flags that would break the reduction (plain -O2 with them: without fused multiply-adds
     # gcc folds the rounding shifter away): the header must fall back to libm
     "fast-math": ["-O2", "-ffast-math"],

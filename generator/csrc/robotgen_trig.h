@@ -5,9 +5,9 @@
  * the call (all floating-point registers are caller-saved) and hides the call's arithmetic
  * from the scheduler. Inlined, the sine and cosine of one angle share their range reduction,
  * their two polynomials are evaluated as one vector of two, and they interleave with the
- * arithmetic around them. Natively (bench/harness.c --against, the same C with libm calls):
- * panda's M 6 %, G 16 %, J 8 %, Jdot 5 %, inverse dynamics 6 %, forward dynamics 11 % faster;
- * on a 2-joint chain, whose functions take 8-20 ns, C and the dynamics lose 1-2 ns.
+ * arithmetic around them. `python bench/emitted.py` compares it natively with the same C
+ * compiled with -DROBOTGEN_TRIG_LIBM: panda's functions 1-14 % faster; on a 2-joint chain,
+ * whose functions take 8-20 ns, C and the dynamics lose 1-2 ns.
  *
  * How: x = k pi/2 + r with |r| <= pi/4, k rounded to nearest (Cody and Waite: pi/2 in three
  * parts, the first two of at most 33 significant bits, so that k times each is exact for
@@ -15,12 +15,12 @@
  * (Sun Microsystems, 1993; their published coefficients); the quadrant k mod 4 picks and signs
  * the result without a branch. Beyond |x| = 8e5 (or for infinities and NaN) libm's sin and cos
  * take over. Within 2 ulp of glibc's results (tests/test_trig.py measures it); one difference:
- * sin(-0) is +0 (keeping the sign cost J 4 %).
+ * sin(-0) is +0 (keeping the sign needs a select per sine, which slowed panda's J).
  *
  * The reduction needs IEEE double arithmetic evaluated as written. Where that is not promised,
- * robotgen_sin and robotgen_cos are libm's sin and cos: under -ffast-math or
- * -fassociative-math (which reassociate the reduction), MSVC's /fp:fast, excess precision
- * (FLT_EVAL_METHOD other than 0, x87), and C89 (no inline functions, no int64_t).
+ * robotgen_sin and robotgen_cos are libm's sin and cos (as with -DROBOTGEN_TRIG_LIBM): under
+ * -ffast-math or -fassociative-math (which reassociate the reduction), MSVC's /fp:fast, excess
+ * precision (FLT_EVAL_METHOD 2 or -1: x87), and C89 (no inline functions, no int64_t).
  */
 #ifndef ROBOTGEN_TRIG_H
 #define ROBOTGEN_TRIG_H
