@@ -139,7 +139,8 @@ class CoreExpressions:
 def translate_program(dyn: Dynamics, env: dict[sp.Symbol, ca.SX]) -> Callable[[sp.MatrixBase], ca.SX]:
     """Translate every assignment of the derivation's program into ``env`` (which holds the
     inputs' SX symbols); returns the translator of a matrix of the derivation to a dense SX."""
-    for sym, expr in dyn.program.assignments:
+    tip = dyn.kinematics.tip_program
+    for sym, expr in dyn.program.assignments + (tip.assignments if tip else ()):
         env[sym] = _translate(expr, env)
 
     def mat(m: sp.MatrixBase) -> ca.SX:
@@ -162,6 +163,24 @@ def _fewest_operations(inputs: list[ca.SX], candidates: list[ca.SX], index: bool
     return best if index else candidates[best]
 
 
+# A candidate whose critical path (latency.critical_path) is longer than the shortest by more
+# than this fraction is not taken, whatever its operation count.
+_PATH_SLACK = 0.05
+
+
+def _quickest(inputs: list[ca.SX], candidates: list[ca.SX]) -> ca.SX:
+    """Of equal expressions built along different derivations, the one with the fewest
+    operations after cse among those whose critical path is within _PATH_SLACK of the shortest:
+    J's forms differ more in their longest chain of dependent operations than in their number
+    (the arms summed from the tip after the last link's pose, or formed in the joints' axes
+    alongside it), and the chain is what sets their time."""
+    functions = [ca.Function("candidate", inputs, [ca.densify(y)], {"cse": True}) for y in candidates]
+    paths = [latency.critical_path(f) for f in functions]
+    ops = [count_operations(f) if p <= (1 + _PATH_SLACK) * min(paths) else float("inf")
+           for f, p in zip(functions, paths)]
+    return candidates[ops.index(min(ops))]
+
+
 def core_expressions(dyn: Dynamics) -> CoreExpressions:
     """Translate the numeric derivation and apply the joint law (joint_law.py)."""
     kin = dyn.kinematics
@@ -182,7 +201,7 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
     mat = translate_program(dyn, env)
     M, C, G = mat(dyn.M), mat(dyn.C), mat(dyn.G)
     J, Jdot, fk = mat(kin.J), mat(kin.Jdot), mat(kin.fk)
-    J_fewest = _fewest_operations([q], [J, mat(kin.J_local)])
+    J_quickest = _quickest([q], [J, mat(kin.J_local), *map(mat, kin.J_tip)])
     armature = ca.DM([j.armature for j in chain.joints])
     viscous = ca.DM([j.viscous for j in chain.joints])
     coulomb = ca.DM([j.coulomb for j in chain.joints])
@@ -196,7 +215,7 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
         qdd_aba = ca.substitute(mat(dyn.qdd_articulated), rhs, b_fd)
         qdd_fd = _fewest_operations([q, qd, tau], [qdd_fd, qdd_aba])
     outputs: dict[str, tuple[ca.SX, ...]] = {
-        "fk": (fk,), "J": (J_fewest,), "Jdot": (Jdot,), "M": (M,), "C": (C,), "G": (G,),
+        "fk": (fk,), "J": (J_quickest,), "Jdot": (Jdot,), "M": (M,), "C": (C,), "G": (G,),
         "bias": (bias,), "inverse_dynamics": (tau_id,), "forward_dynamics": (qdd_fd,),
     }
     # all: M and G from C's own composite bodies; the kinematics in C's axes (link frame 1)

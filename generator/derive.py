@@ -165,6 +165,9 @@ class Kinematics:
                                   # the fixed rotation about joint i's axis folded into it)
     Jdot_local: Mat | None = None  # Jdot and fk again, like J_local
     fk_local: Mat | None = None
+    J_tip: tuple[Mat, ...] = ()  # J with the arms accumulated from the tip in joint axes
+                                 # (_jacobian_from_tip): in the base's axes, in link 1's
+    tip_program: Program | None = None  # the assignments J_tip adds after ``program``
 
     @property
     def n(self) -> int:
@@ -174,7 +177,8 @@ class Kinematics:
 def _link_frames(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp.Symbol, ...],
                  trig: list[tuple[sp.Expr, sp.Expr]], shifted: dict[int, tuple[sp.Expr, sp.Expr]],
                  first: int, R_prev: sp.Matrix, p_prev: sp.Matrix,
-                 legs: list[tuple[sp.Matrix, sp.Matrix]] | None = None
+                 legs: list[tuple[sp.Matrix, sp.Matrix]] | None = None,
+                 frames: list[tuple[sp.Matrix, sp.Matrix, tuple[sp.Expr, sp.Expr]]] | None = None
                  ) -> tuple[list[Mat], list[Mat], list[Mat], list[Mat], list[Mat]]:
     """Rotations R_k, origins p_k, axes z_i, points o_i and motion vectors S_i of joints
     ``first``..n, from the pose (R_prev, p_prev) of link frame ``first - 1``; appends to
@@ -183,7 +187,9 @@ def _link_frames(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp
     A fixed rotation by alpha about the joint's own axis (UR-like arms: rpy (0, pi/2, 0)
     before a y axis) is folded into the joint's angle: ``shifted[i]`` holds cos and sin of
     q_i + alpha (bound once, shared by every pass and by joint_steps). ``legs`` (if given)
-    receives per joint the displacements p_{i-1} -> o_i and o_i -> p_i.
+    receives per joint the displacements p_{i-1} -> o_i and o_i -> p_i; ``frames`` (if given)
+    the joint frame's rotation R_j (axes before the joint's motion), the fixed rotation Rf
+    from the previous link frame to it and the (cos, sin) of the joint's rotation.
     """
     Rs, ps, axes, points, S = [], [], [], [], []
     for i in range(first, chain.n):
@@ -215,6 +221,8 @@ def _link_frames(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp
         p_k = b.let_matrix(o + seg)
         if legs is not None:
             legs.append((fix, seg))
+        if frames is not None:
+            frames.append((R_j, Rf, cs))
         z = b.let_matrix(mm(R_j, sp.Matrix([exact(a) for a in joint.axis])))
         Rs.append(Mat(R_k)); ps.append(Mat(p_k)); axes.append(Mat(z)); points.append(Mat(o))
         S.append(Mat(_motion_vector(joint.kind, z, o, b)))
@@ -243,7 +251,9 @@ def _velocities(S: list[Mat], qd: tuple[sp.Symbol, ...], b: ProgramBuilder
 
 def _link1_coordinates(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp.Symbol, ...],
                        qd: tuple[sp.Symbol, ...], trig: list[tuple[sp.Expr, sp.Expr]],
-                       shifted: dict[int, tuple[sp.Expr, sp.Expr]], R1: Mat, p1: Mat) -> "Coordinates":
+                       shifted: dict[int, tuple[sp.Expr, sp.Expr]], R1: Mat, p1: Mat,
+                       frames: list[tuple[sp.Matrix, sp.Matrix, tuple[sp.Expr, sp.Expr]]] | None = None
+                       ) -> "Coordinates":
     """The base-frame quantities of the dynamics in the axes of link frame 1 (pose R1, p1).
 
     Joint 1's motion vector is a constant there and q_1 drops out of every link pose, so the
@@ -254,7 +264,8 @@ def _link1_coordinates(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tu
     Rpost, ppost = fixed_transform(joint.post, pf)
     z = mm(Rpost.T, sp.Matrix([exact(a) for a in joint.axis]))
     o = -mm(Rpost.T, ppost)
-    Rs, ps, _, points, S = _link_frames(chain, pf, b, q, trig, shifted, 1, sp.eye(3), sp.zeros(3, 1))
+    Rs, ps, _, points, S = _link_frames(chain, pf, b, q, trig, shifted, 1, sp.eye(3), sp.zeros(3, 1),
+                                        frames=frames)
     S = [Mat(_motion_vector(joint.kind, z, o, b))] + S
     V, Sdot = _velocities(S, qd, b)
     return Coordinates(R1, p1, tuple([Mat(sp.eye(3))] + Rs), tuple([Mat(sp.zeros(3, 1))] + ps),
@@ -286,6 +297,45 @@ def _kinematics_via_link1(chain: Chain, loc: "Coordinates", tool: tuple[sp.Matri
     return sp.Matrix.hstack(*cols), sp.Matrix.hstack(*dcols), fk
 
 
+def _jacobian_from_tip(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp.Symbol, ...],
+                       frames: list[tuple[sp.Matrix, sp.Matrix, tuple[sp.Expr, sp.Expr]]],
+                       axes: list[sp.Matrix], outer: list[sp.Matrix | None],
+                       tool: tuple[sp.Matrix, sp.Matrix]) -> sp.Matrix:
+    """J with each arm p_e - o_i in joint i's own axes, accumulated from the tip.
+
+    The arm u_i (tip minus o_i, in the axes of joint frame i after its motion) follows from
+    u_{i+1} through the fixed transforms between the joints and one rotation by q_{i+1}:
+    u_i = ppost_i + Rpost_i (pfix_{i+1} + Rf_{i+1} Rq_{i+1} u_{i+1}). It needs no link pose,
+    so it runs from the tip while the rotations R_j run from the base, and each column is one
+    product at the end: z_i x (p_e - o_i) = R_j (a_i x Rq_i u_i). ``frames`` holds per joint
+    (R_j, Rf, cos/sin) as _link_frames bound them, ``axes`` the angular rows (z_i of a
+    revolute joint, zero of a prismatic one), ``outer`` a
+    rotation applied to a column's linear part (None: it is in the base's axes already).
+    """
+    n = chain.n
+    rest = tool[1]
+    cols: list[sp.Matrix] = [sp.Matrix()] * n
+    for i in reversed(range(n)):
+        joint = chain.joints[i]
+        R_j, Rf, cs = frames[i]
+        Rpost, ppost = fixed_transform(joint.post, pf)
+        a = sp.Matrix([exact(v) for v in joint.axis])
+        u = ppost + mm(Rpost, rest)
+        if joint.kind == "revolute":
+            u = b.let_matrix(u.applyfunc(sp.expand))
+            y = b.let_matrix(mm(rodrigues(joint.axis, *cs), u).applyfunc(sp.expand))
+            v = mm(R_j, cross(a, y)).applyfunc(sp.expand)
+        else:
+            y = b.let_matrix((u + a * q[i]).applyfunc(sp.expand))
+            v = mm(R_j, a)
+        if outer[i] is not None:
+            v = mm(outer[i], b.let_matrix(v)).applyfunc(sp.expand)
+        cols[i] = sp.Matrix.vstack(b.let_matrix(v), sp.Matrix(axes[i]))
+        _, pfix = fixed_transform(joint.origin, pf)
+        rest = pfix + mm(Rf, y)
+    return sp.Matrix.hstack(*cols)
+
+
 @dataclass(frozen=True)
 class Coordinates:
     """Link poses, motion vectors and velocities in the axes of a frame at pose (R0, p0) in the
@@ -314,11 +364,13 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
     trig: list[tuple[sp.Expr, sp.Expr]] = []
     shifted: dict[int, tuple[sp.Expr, sp.Expr]] = {}
     legs: list[tuple[sp.Matrix, sp.Matrix]] = []
+    frames: list[tuple[sp.Matrix, sp.Matrix, tuple[sp.Expr, sp.Expr]]] = []
+    frames_local: list[tuple[sp.Matrix, sp.Matrix, tuple[sp.Expr, sp.Expr]]] = []
     Rs, ps, axes, points, S = _link_frames(chain, pf, b, q, trig, shifted, 0, sp.eye(3),
-                                           sp.zeros(3, 1), legs)
+                                           sp.zeros(3, 1), legs, frames)
     R_prev, p_prev = sp.Matrix(Rs[-1]), sp.Matrix(ps[-1])
     V, Sdot = _velocities(S, qd, b)
-    local = _link1_coordinates(chain, pf, b, q, qd, trig, shifted, Rs[0], ps[0])
+    local = _link1_coordinates(chain, pf, b, q, qd, trig, shifted, Rs[0], ps[0], frames_local)
 
     # Tip pose, J (linear rows: velocity of the tip origin) and Jdot.
     Rt, pt = fixed_transform(chain.tool, pf)
@@ -343,11 +395,24 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
         dcols.append(sp.Matrix.vstack(b.let_matrix(dv0 + cross(dw, p_e) + cross(w, pdot_e)), dw))
     fk = sp.Matrix.vstack(sp.Matrix.hstack(R_e, p_e), sp.Matrix([[0, 0, 0, 1]]))
     J_local, Jdot_local, fk_local = _kinematics_via_link1(chain, local, (Rt, pt), b)
+    program = b.freeze()
+    # the arms from the tip in a program of their own (names t<k>), after the kinematics, so
+    # that the dynamics' bindings keep their names (SymPy orders a sum's terms by them, and the
+    # order decides what CasADi's cse finds in the dynamics)
+    tb = ProgramBuilder(program, prefix="t")
+    J_tip = _jacobian_from_tip(chain, pf, tb, q, frames, [sp.Matrix(Si)[:3, 0] for Si in S], [None] * n,
+                               (Rt, pt))
+    R0 = sp.Matrix(local.R0)
+    J_tip_local = _jacobian_from_tip(
+        chain, pf, tb, q, frames[:1] + frames_local, [sp.Matrix(J_local[3:, i]) for i in range(n)],
+        [None] + [R0] * (n - 1), (Rt, pt))
+    tip_program = Program(tb.freeze().assignments[len(program.assignments):])
     params = Parameters(symbolic, tuple(pf.values.items()))
-    return Kinematics(chain, params, q, qd, b.freeze(), tuple(Rs), tuple(ps), tuple(axes),
+    return Kinematics(chain, params, q, qd, program, tuple(Rs), tuple(ps), tuple(axes),
                       tuple(points), tuple(S), tuple(V), tuple(Sdot), Mat(fk), Mat(Jm),
                       Mat(sp.Matrix.hstack(*dcols)), tuple(trig), local, Mat(J_local),
-                      tuple(sorted(shifted.items())), Mat(Jdot_local), Mat(fk_local))
+                      tuple(sorted(shifted.items())), Mat(Jdot_local), Mat(fk_local),
+                      (Mat(J_tip), Mat(J_tip_local)), tip_program)
 
 
 # ---------------------------------------------------------------------------------------------

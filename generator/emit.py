@@ -109,6 +109,78 @@ def _inline_trig(source: str) -> str:
     return source.replace(_MATH_INCLUDE, _MATH_INCLUDE + "\n" + _trig_header(), 1)
 
 
+# After _inline_trig: the sines and cosines of a function's input elements (the joint angles),
+# each read as `aK=arg[i][j];` and then `aL=robotgen_cos(aK);`, are computed together at the
+# function's entry by robotgen_sincos (csrc/robotgen_trig.h, four angles per vector) into
+# local arrays that the calls are replaced by. Only functions with _hoist_input_checks' entry
+# test (whose input reads cannot be null past it) are rewritten; a sine or cosine of anything
+# else stays a call.
+_LOAD = re.compile(r"^  (a\d+)=arg\[(\d+)\]\[(\d+)\];$")
+_ASSIGN = re.compile(r"^  (a\d+)=")
+_TRIG_OF = re.compile(r"^  (a\d+)=robotgen_(sin|cos)\((a\d+)\);$")
+_SLOT = re.compile(r"robotgen_([cs])@(\d+)@")
+_GUARD_END = re.compile(r"^    return casadi_f\d+\(given, res, iw, w, mem\);$")
+
+
+def _batch_trig_body(body: str) -> str:
+    lines = body.split("\n")
+    guard = next((i for i, line in enumerate(lines) if _GUARD_END.match(line)), None)
+    if guard is None or lines[guard + 1] != "  }":
+        return body
+    held: dict[str, tuple[int, int]] = {}      # work variable -> the input element it holds
+    angles: dict[tuple[int, int], int] = {}    # input element -> its slot in the arrays
+    out = []
+    for line in lines:
+        trig = _TRIG_OF.match(line)
+        if trig and trig.group(3) in held:
+            slot = angles.setdefault(held[trig.group(3)], len(angles))
+            line = f"  {trig.group(1)}=robotgen_{'c' if trig.group(2) == 'cos' else 's'}@{slot}@;"
+        assign = _ASSIGN.match(line)
+        if assign:
+            held.pop(assign.group(1), None)
+        load = _LOAD.match(line)
+        if load:
+            held[load.group(1)] = (int(load.group(2)), int(load.group(3)))
+        out.append(line)
+    if not angles:
+        return body
+    at = next(i for i, line in enumerate(out) if not line.startswith("  casadi_real "))
+    inputs = {k for k, _ in angles}
+    if len(inputs) == 1:
+        # one input (the joint angles): the range of its elements, read in place (a gap, as of
+        # a prismatic joint, costs a lane, not a copy that the vector loads would wait for)
+        (k,) = inputs
+        first = min(j for _, j in angles)
+        n = max(j for _, j in angles) - first + 1
+        declare = f"  casadi_real robotgen_c[{n}], robotgen_s[{n}];"
+        fill = [f"  robotgen_sincos(arg[{k}]{f' + {first}' if first else ''}, {n}, robotgen_c, robotgen_s);"]
+        slots = {key: key[1] - first for key in angles}
+    else:
+        n = len(angles)
+        declare = f"  casadi_real robotgen_x[{n}], robotgen_c[{n}], robotgen_s[{n}];"
+        slots = {key: i for i, key in enumerate(sorted(angles))}
+        fill = [f"  robotgen_x[{slot}]=arg[{k}][{j}];" for (k, j), slot in slots.items()]
+        fill.append(f"  robotgen_sincos(robotgen_x, {n}, robotgen_c, robotgen_s);")
+    order = list(angles)                       # first-use index -> input element
+    out = [_SLOT.sub(lambda m: f"robotgen_{m.group(1)}[{slots[order[int(m.group(2))]]}]", line)
+           for line in out]
+    guard += 1                                   # the line index in ``out`` after the declaration
+    return "\n".join(out[:at] + [declare] + out[at:guard + 1] + fill + out[guard + 1:])
+
+
+def _batch_trig(source: str) -> str:
+    """``source`` (after _inline_trig) with the sines and cosines of input elements computed in
+    one robotgen_sincos call per function."""
+    if "robotgen_sincos" not in source:
+        return source
+    pieces, last = [], 0
+    for start in _FUNCTION_START.finditer(source):
+        end = source.index("\n}\n", start.end())
+        pieces += [source[last:start.end()], _batch_trig_body(source[start.end():end])]
+        last = end
+    return "".join(pieces) + source[last:]
+
+
 @functools.lru_cache(maxsize=1)
 def _trig_header() -> str:
     return (CSRC / TRIG_HEADER).read_text()
@@ -131,7 +203,7 @@ def write_c(robot: str, specs: dict[str, FunctionSpec], folder: Path, banner: st
             path = folder / file
             text = path.read_text()
             if file.endswith(".c"):
-                text = _inline_trig(_hoist_input_checks(text))
+                text = _batch_trig(_inline_trig(_hoist_input_checks(text)))
             path.write_text(comment + text)
         sources.append(f"{stem}.c")
         headers.append(f"{stem}.h")

@@ -1,7 +1,7 @@
 """Every alternative form of a quantity the derivation builds agrees with Pinocchio.
 
 The emitted functions use whichever form is cheapest (J, Jdot and fk in base-frame or
-link-frame-1 axes,
+link-frame-1 axes, J's arms also from the tip in joint axes in either,
 G from joint-frame first moments, M and G of ``all`` from the composite bodies of C, the
 dynamics in link frame 1's axes, fixed rotations about a joint's own axis folded into its
 angle). Each form is checked here on its own, from the CasADi expressions (nothing compiled),
@@ -82,7 +82,8 @@ def test_every_form_matches_pinocchio(forms):
         env[dyn.qdd[i]] = core.symbols["qdd"][i]
     mat = translate_program(dyn, env)
     kin = dyn.kinematics
-    exprs = {"J": mat(kin.J), "J_local": mat(kin.J_local), "Jdot": mat(kin.Jdot), "fk": mat(kin.fk),
+    exprs = {"J": mat(kin.J), "J_local": mat(kin.J_local), "J_tip": mat(kin.J_tip[0]),
+             "J_tip_local": mat(kin.J_tip[1]), "Jdot": mat(kin.Jdot), "fk": mat(kin.fk),
              "Jdot_local": mat(kin.Jdot_local), "fk_local": mat(kin.fk_local),
              "M": mat(dyn.M), "M_shared": mat(dyn.M_shared), "C": mat(dyn.C), "G": mat(dyn.G),
              "G_shared": mat(dyn.G_shared), "bias": mat(dyn.rigid_bias)}
@@ -92,7 +93,8 @@ def test_every_form_matches_pinocchio(forms):
     for _ in range(10):
         q, qd = rng.uniform(-2, 2, kin.n), rng.uniform(-2, 2, kin.n)
         got = dict(zip(exprs, f(q, qd)))
-        ref = {"J": oracle.J(q), "J_local": oracle.J(q), "Jdot": oracle.Jdot(q, qd), "fk": oracle.fk(q),
+        ref = {"J": oracle.J(q), "J_local": oracle.J(q), "J_tip": oracle.J(q), "J_tip_local": oracle.J(q),
+               "Jdot": oracle.Jdot(q, qd), "fk": oracle.fk(q),
                "Jdot_local": oracle.Jdot(q, qd), "fk_local": oracle.fk(q),
                "M": oracle.M(q), "M_shared": oracle.M(q), "C": oracle.C(q, qd), "G": oracle.G(q),
                "G_shared": oracle.G(q), "bias": oracle.rnea(q, qd, np.zeros(kin.n))}
@@ -106,3 +108,25 @@ def test_own_axis_rotations_are_folded(forms):
     """The rotations about a joint's own axis became angle shifts (the fold is exercised)."""
     dyn, _, _ = forms
     assert [i for i, _ in dyn.kinematics.shifted] == [1, 3, 5]
+
+
+@pytest.mark.parametrize("robot", ["prismatic_arm.yaml", "modified_prismatic.yaml", "odd_chain.yaml"])
+def test_jacobian_forms_on_dh_arms(robot):
+    """J's four forms on DH arms with prismatic joints, offsets, base and tool transforms."""
+    path = Path(__file__).resolve().parent / "data" / robot
+    dyn = derive(generator.read(path))
+    kin = dyn.kinematics
+    oracle = oracle_from_file(path)
+    q_ = ca.SX.sym("q", kin.n)
+    env: dict = {kin.q[i]: q_[i] for i in range(kin.n)}
+    env.update({s: ca.SX.sym("x") for s in (*kin.qd, *dyn.qdd, *dyn.rhs)})
+    from generator.casadi_functions import translate_program
+    mat = translate_program(dyn, env)
+    forms = [kin.J, kin.J_local, *kin.J_tip]
+    f = ca.Function("forms", [q_], [mat(m) for m in forms])
+    rng = np.random.default_rng(8)
+    for _ in range(10):
+        q = rng.uniform(-1, 1, kin.n)
+        ref = oracle.J(q)
+        worst = [_relative(got, ref) for got in f(q)]
+        assert max(worst) < 1e-10, worst

@@ -26,9 +26,21 @@ from generator import emit, toolchain  # noqa: E402
 WRAPPER = """
 #include "robotgen_trig.h"
 int inlined(void) { return ROBOTGEN_TRIG_INLINE; }
+int batch(void) { return ROBOTGEN_TRIG_BATCH; }
 void evaluate(const double* x, double* s, double* c, long n) {
   long i;
   for (i = 0; i < n; ++i) { s[i] = robotgen_sin(x[i]); c[i] = robotgen_cos(x[i]); }
+}
+/* robotgen_sincos over runs of 1, 2, ..., 9 angles in turn: every tail of the four-lane path */
+void evaluate_batch(const double* x, double* s, double* c, long n) {
+  long i = 0;
+  int m = 1;
+  while (i < n) {
+    if (m > n - i) m = (int)(n - i);
+    robotgen_sincos(x + i, m, c + i, s + i);
+    i += m;
+    m = m % 9 + 1;
+  }
 }
 """
 
@@ -61,21 +73,33 @@ def trig(request, tmp_path_factory):
     c_lib = ctypes.CDLL(str(lib))
     pointer = ctypes.POINTER(ctypes.c_double)
     c_lib.evaluate.argtypes = [pointer, pointer, pointer, ctypes.c_long]
+    c_lib.evaluate_batch.argtypes = [pointer, pointer, pointer, ctypes.c_long]
 
-    def evaluate(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        x = np.ascontiguousarray(x, dtype=float)
-        s, c = np.empty_like(x), np.empty_like(x)
-        c_lib.evaluate(*(a.ctypes.data_as(pointer) for a in (x, s, c)), x.size)
-        return s, c
+    def calling(entry):
+        def evaluate(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            x = np.ascontiguousarray(x, dtype=float)
+            s, c = np.empty_like(x), np.empty_like(x)
+            entry(*(a.ctypes.data_as(pointer) for a in (x, s, c)), x.size)
+            return s, c
+        return evaluate
+    evaluate = calling(c_lib.evaluate)
+    evaluate.batch = calling(c_lib.evaluate_batch)
     evaluate.variant = request.param
     evaluate.inlined = bool(c_lib.inlined())
+    evaluate.lanes = c_lib.batch()
     return evaluate
+
+
+def both(trig):
+    """The one-angle functions and the batch (robotgen_sincos), each as (sin, cos) of x."""
+    return (trig, trig.batch)
 
 
 def test_inlined_with_our_flags_and_libm_with_the_unsafe_ones(trig):
     """The inlined path must be the one our builds get (a guard that turned it off would pass
     every accuracy test with libm's own results), and libm's under the flags that break it."""
     assert trig.inlined == (trig.variant in ("vector", "scalar"))
+    assert trig.lanes == {"vector": 4, "scalar": 1}.get(trig.variant, 0)
 
 
 def _ulps(got: np.ndarray, want: np.ndarray) -> float:
@@ -89,10 +113,11 @@ def _libm(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 @pytest.mark.parametrize("scale", [1e-9, 0.78, 3.2, 40.0, 1e4, 7.9e5])
 def test_random_angles_within_2_ulp(trig, scale: float):
     x = np.random.default_rng(int(scale * 10) + 1).uniform(-scale, scale, 20000)
-    s, c = trig(x)
     want_s, want_c = _libm(x)
-    assert _ulps(s, want_s) <= 2.0
-    assert _ulps(c, want_c) <= 2.0
+    for f in both(trig):
+        s, c = f(x)
+        assert _ulps(s, want_s) <= 2.0
+        assert _ulps(c, want_c) <= 2.0
 
 
 def test_nearest_to_multiples_of_half_pi(trig):
@@ -100,20 +125,33 @@ def test_nearest_to_multiples_of_half_pi(trig):
     centre = k * (math.pi / 2)
     x = np.concatenate([centre] + [np.nextafter(centre, np.inf * side) for side in (-1, 1)]
                        + [centre * (1 + 3e-16), centre * (1 - 3e-16)])
-    s, c = trig(x)
     want_s, want_c = _libm(x)
-    assert _ulps(s, want_s) <= 2.0
-    assert _ulps(c, want_c) <= 2.0
+    for f in both(trig):
+        s, c = f(x)
+        assert _ulps(s, want_s) <= 2.0
+        assert _ulps(c, want_c) <= 2.0
 
 
-def test_fallback_is_libm_and_special_values(trig):
+@pytest.mark.parametrize("f", ["single", "batch"])
+def test_fallback_is_libm_and_special_values(trig, f: str):
+    f = trig if f == "single" else trig.batch
     x = np.array([8.0e5, -8.0e5, 1e6, -3.5e12, 1e300, np.inf, -np.inf, np.nan])
-    s, c = trig(x)
+    s, c = f(x)
     want_s, want_c = _libm(x[:5])
     np.testing.assert_array_equal(s[:5], want_s)
     np.testing.assert_array_equal(c[:5], want_c)
     assert np.isnan(s[5:]).all() and np.isnan(c[5:]).all()
-    s, c = trig(np.array([0.0, -0.0]))
+    # in the batch, an angle beyond the reduction among near ones: each lane gets its own
+    x = np.array([0.5, 1e6, -2.0, 3.0, 1e300, 0.25, np.nan, -1e7, 0.1])
+    s, c = f(x)
+    want_s, want_c = _libm(np.nan_to_num(x))
+    far = np.abs(x) >= 8e5
+    np.testing.assert_array_equal(s[far], want_s[far])
+    np.testing.assert_array_equal(c[far], want_c[far])
+    assert _ulps(s[~far & ~np.isnan(x)], want_s[~far & ~np.isnan(x)]) <= 2.0
+    assert _ulps(c[~far & ~np.isnan(x)], want_c[~far & ~np.isnan(x)]) <= 2.0
+    assert np.isnan(s[6]) and np.isnan(c[6])
+    s, c = f(np.array([0.0, -0.0]))
     np.testing.assert_array_equal(s, [0.0, 0.0])
     np.testing.assert_array_equal(c, [1.0, 1.0])
     # sin(-0) may be +0 (the header says so: keeping the sign cost panda's J 4 %)
@@ -137,5 +175,7 @@ def test_emitted_functions_call_it(models):
     text = (models("planar2").folder / "planar2_M.c").read_text()
     assert "#define ROBOTGEN_TRIG_H" in text
     code = text.split("static int casadi_f0(", 1)[1]
-    assert "robotgen_cos(" in code     # planar2: M = M(cos q2)
-    assert emit._TRIG_CALL.search(code) is None
+    # planar2: M = M(cos q2): computed at entry (q2 alone, read in place), read from there
+    assert "robotgen_sincos(arg[0] + 1, 1, robotgen_c, robotgen_s);" in code
+    assert "=robotgen_c[0];" in code
+    assert emit._TRIG_CALL.search(code) is None and "robotgen_cos(" not in code

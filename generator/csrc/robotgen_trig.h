@@ -105,9 +105,96 @@ static inline double robotgen_cos(double x) {
   double y = robotgen_trig(x, 1);
   return fabs(x) < 8.0e5 ? y : cos(x);
 }
+
+/* robotgen_sincos(x, n, c, s): c[i] = cos x[i] and s[i] = sin x[i] for i < n, the same
+ * arithmetic as robotgen_sin and robotgen_cos but four angles per vector (GCC and Clang compiling
+ * C: generic vectors of four doubles, which the compiler maps to AVX or to pairs of SSE
+ * registers), each angle's sine and cosine polynomials two separate vectors. emit.py calls it
+ * once at the entry of a function for the angles that are its inputs, so that the functions'
+ * sines and cosines of the joint angles cost a quarter of the instructions of one angle at a
+ * time. The quadrant k mod 4 is read from the low bits of x 2/pi + SHIFTER (whose last bits hold
+ * k), so no conversion to an integer is needed. */
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(__cplusplus) && !defined(ROBOTGEN_TRIG_SCALAR)
+#define ROBOTGEN_TRIG_BATCH 4
+typedef double robotgen_quad __attribute__((vector_size(32)));
+typedef int64_t robotgen_quad_bits __attribute__((vector_size(32)));
+
+/* libm's results for the angles beyond |x| = 8e5 (and infinities and NaN): out of line */
+__attribute__((noinline, cold)) static void robotgen_sincos_far(robotgen_quad X, int n, double *c, double *s) {
+  int i;
+  for (i = 0; i < n; ++i)
+    if (!(fabs(X[i]) < 8.0e5)) {
+      s[i] = sin(X[i]);
+      c[i] = cos(X[i]);
+    }
+}
+
+/* the first n (at most 4) lanes of X's cosines and sines into c and s */
+__attribute__((always_inline)) static inline void robotgen_sincos4(robotgen_quad X, int n, double *c, double *s) {
+  const double INV_PIO2 = 6.36619772367581382433e-01, SHIFTER = 6755399441055744.0,
+               P1 = 1.57079632673412561417e+00, P2 = 6.07710050630396597660e-11,
+               P3 = 2.02226624879595063154e-21;
+  robotgen_quad t, k, r, z, ps, pc, S, C, hz, v, ax;
+  robotgen_quad_bits q, pick, sb, cb, near, one = {1, 1, 1, 1}, two = {2, 2, 2, 2};
+  int i;
+  t = X * INV_PIO2 + SHIFTER;
+  k = t - SHIFTER;
+  r = ((X - k * P1) - k * P2) - k * P3;
+  z = r * r;
+  ps = -1.66666666666666324348e-01 + z * (8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04
+       + z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10))));
+  pc = 4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * (2.48015872894767294178e-05
+       + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11))));
+  S = r + z * r * ps;
+  hz = 0.5 * z;
+  v = 1.0 - hz;
+  C = v + (((1.0 - v) - hz) + z * z * pc);
+  memcpy(&q, &t, sizeof q);
+  memcpy(&sb, &S, sizeof sb);
+  memcpy(&cb, &C, sizeof cb);
+  pick = (sb ^ cb) & -(q & one);              /* odd quadrants swap the sine and the cosine */
+  sb ^= pick;
+  cb ^= pick;
+  sb ^= (q & two) << 62;
+  cb ^= ((q + one) & two) << 62;
+  memcpy(&S, &sb, sizeof S);
+  memcpy(&C, &cb, sizeof C);
+  for (i = 0; i < n; ++i) {
+    s[i] = S[i];
+    c[i] = C[i];
+  }
+  memcpy(&q, &X, sizeof q);
+  q &= 0x7fffffffffffffffLL;                  /* |x| */
+  memcpy(&ax, &q, sizeof ax);
+  near = ax < 8.0e5;                          /* all ones where the reduction holds */
+  if (__builtin_expect(!(near[0] & near[1] & near[2] & near[3]), 0)) robotgen_sincos_far(X, n, c, s);
+}
+
+__attribute__((always_inline)) static inline void robotgen_sincos(const double *x, int n, double *c, double *s) {
+  int i;
+  for (i = 0; i + 4 <= n; i += 4)
+    robotgen_sincos4((robotgen_quad){x[i], x[i + 1], x[i + 2], x[i + 3]}, 4, c + i, s + i);
+  if (n - i == 3) robotgen_sincos4((robotgen_quad){x[i], x[i + 1], x[i + 2], 0.0}, 3, c + i, s + i);
+  if (n - i == 2) robotgen_sincos4((robotgen_quad){x[i], x[i + 1], 0.0, 0.0}, 2, c + i, s + i);
+  if (n - i == 1) robotgen_sincos4((robotgen_quad){x[i], 0.0, 0.0, 0.0}, 1, c + i, s + i);
+}
+#else
+#define ROBOTGEN_TRIG_BATCH 1
+static inline void robotgen_sincos(const double *x, int n, double *c, double *s) {
+  int i;
+  for (i = 0; i < n; ++i) {
+    c[i] = robotgen_cos(x[i]);
+    s[i] = robotgen_sin(x[i]);
+  }
+}
+#endif
 #else
 #define ROBOTGEN_TRIG_INLINE 0
+#define ROBOTGEN_TRIG_BATCH 0
 #define robotgen_sin sin
 #define robotgen_cos cos
+/* a macro, so that C89 (no inline functions) has no unused static function */
+#define robotgen_sincos(x, n, c, s) do { int robotgen_i; for (robotgen_i = 0; robotgen_i < (n); ++robotgen_i) { \
+    (c)[robotgen_i] = cos((x)[robotgen_i]); (s)[robotgen_i] = sin((x)[robotgen_i]); } } while (0)
 #endif
 #endif
