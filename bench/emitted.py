@@ -10,6 +10,10 @@ of bench/scaling.py:
   -DROBOTGEN_TRIG_LIBM (generator/csrc/robotgen_trig.h then calls libm's sin and cos), and
   timed sample by sample in one process (bench/harness.c --against). Prints the change of
   each function's median time, inlined against libm (negative: the inlined version is faster).
+* **batch**: every function emitted with the joint angles' sines and cosines computed four per
+  vector at entry (robotgen_sincos, emit._batch_trig, whatever the function's size) against the
+  same emission with one call per sine and cosine, timed the same way, with each function's
+  operation count (emit._BATCH_MAX_OPS, the size up to which builds batch, was chosen from it).
 * **reassociation**: every function emitted from the derivation with and without
   generator/latency.py's pass (otherwise the same emission and flags), timed the same way; with
   the operation counts and the latency model's critical path (latency.critical_path) of both.
@@ -84,6 +88,26 @@ def trig_change(model, repeats: int) -> dict[str, float]:
     return {k: a[k] / b[k] - 1 for k in FUNCTIONS}
 
 
+def batch_change(chain, repeats: int) -> dict[str, tuple[float, int]]:
+    """{function: (time with the batched sines and cosines / without - 1, operations)}."""
+    specs = build_functions(derive(chain))
+    specs = {name: specs[name] for name in FUNCTIONS}
+    libs = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for tag, limit in (("batch", 10**9), ("single", -1)):
+            folder = Path(tmp) / tag
+            folder.mkdir()
+            saved = emit._BATCH_MAX_OPS
+            emit._BATCH_MAX_OPS = limit
+            try:
+                files = emit.write_c(chain.name, specs, folder, "bench/emitted.py")
+            finally:
+                emit._BATCH_MAX_OPS = saved
+            libs[tag] = library(folder, chain.name, [x for x in files if x.endswith(".c")], tag, [])
+        a, b = paired(libs["batch"], chain.name, libs["single"], chain.name, list(FUNCTIONS), repeats)
+    return {name: (a[name] / b[name] - 1, count_operations(specs[name].function)) for name in FUNCTIONS}
+
+
 def reassociation(chain, repeats: int) -> dict[str, tuple[float, int, int, float, float]]:
     """{function: (time with the pass / without - 1, operations without, with, critical paths
     without, with)} of the chain's functions (casadi_functions.REASSOCIATED says which the
@@ -137,6 +161,14 @@ def main(argv: list[str] | None = None) -> int:
             change = trig_change(model, args.repeats)
             print(f"{label:10s}" + "".join(f"{100 * change[f]:>17.1f}%" for f in FUNCTIONS), flush=True)
             rows.append((label, robot))
+        print("\nsines and cosines of the joint angles four per vector at entry against one call each: "
+              f"change of the median native time [operations] (builds batch up to "
+              f"{emit._BATCH_MAX_OPS} operations)")
+        print(f"{'robot':10s}" + "".join(f"{f:>18s}" for f in FUNCTIONS))
+        for label, robot in rows:
+            result = batch_change(generator.read(robot), args.repeats)
+            print(f"{label:10s}" + "".join(f"{f'{100 * result[f][0]:.1f}% [{result[f][1]}]':>18s}"
+                                           for f in FUNCTIONS), flush=True)
         print("\nlatency.reassociate applied against not: change of the median native time "
               f"(the builds apply it to: {', '.join(sorted(REASSOCIATED))})")
         print(f"{'robot':10s}" + "".join(f"{f:>18s}" for f in FUNCTIONS))

@@ -238,7 +238,7 @@ def build_functions(dyn: Dynamics) -> dict[str, FunctionSpec]:
 
 # Functions whose sums are reassociated for a shorter critical path (latency.py says where it
 # pays and how that was measured).
-REASSOCIATED = frozenset({"forward_dynamics"})
+REASSOCIATED = frozenset({"forward_dynamics", "M"})
 
 
 def make_spec(robot: str, dims: Dims | int, definition: FunctionDef, inputs: list[ca.SX],

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from . import c_api, escape, manifest as manifest_mod, render, toolchain
-from .casadi_functions import FunctionSpec
+from .casadi_functions import FunctionSpec, count_operations
 from .description import Chain
 from .manifest import FunctionEntry, Manifest
 
@@ -114,7 +114,12 @@ def _inline_trig(source: str) -> str:
 # function's entry by robotgen_sincos (csrc/robotgen_trig.h, four angles per vector) into
 # local arrays that the calls are replaced by. Only functions with _hoist_input_checks' entry
 # test (whose input reads cannot be null past it) are rewritten; a sine or cosine of anything
-# else stays a call.
+# else stays a call. Only in functions of at most _BATCH_MAX_OPS operations: `python
+# bench/emitted.py` (paired native samples, the same C with and without) measured the batch 4-44 %
+# faster on every function of panda, ur5, sawyer and 7- to 20-joint chains up to that size,
+# but the Coriolis matrices of the 14- and 20-joint chains (7,783 and 13,546 operations, most
+# of their time spent spilling to the stack) 6-9 % slower, the 10-joint one's (4,543) even.
+_BATCH_MAX_OPS = 4000
 _LOAD = re.compile(r"^  (a\d+)=arg\[(\d+)\]\[(\d+)\];$")
 _ASSIGN = re.compile(r"^  (a\d+)=")
 _TRIG_OF = re.compile(r"^  (a\d+)=robotgen_(sin|cos)\((a\d+)\);$")
@@ -203,7 +208,9 @@ def write_c(robot: str, specs: dict[str, FunctionSpec], folder: Path, banner: st
             path = folder / file
             text = path.read_text()
             if file.endswith(".c"):
-                text = _batch_trig(_inline_trig(_hoist_input_checks(text)))
+                text = _inline_trig(_hoist_input_checks(text))
+                if count_operations(spec.function) <= _BATCH_MAX_OPS:
+                    text = _batch_trig(text)
             path.write_text(comment + text)
         sources.append(f"{stem}.c")
         headers.append(f"{stem}.h")

@@ -16,11 +16,12 @@ negations, in another association), so every operation count is unchanged or sma
 differ from the original association by rounding only.
 
 Where it is used (casadi_functions.REASSOCIATED): forward dynamics, whose triangular solves make
-long dependent sums. `python bench/emitted.py` measures every function with and without the pass
-(paired native samples): forward dynamics 7-17 % faster on panda, ur5, sawyer and a 7-joint
-chain, 1 % on a 20-joint one (articulated-body form). The others, bound by their number of
-operations more than by their chains, were mixed (Jdot slower everywhere, J 15 % slower on
-sawyer), so they keep CasADi's association.
+long dependent sums, and M. `python bench/emitted.py` measures every function with and without
+the pass (paired native samples): forward dynamics 8-18 % faster on panda, ur5, sawyer and a
+7-joint chain, 1-2 % on the 2- and 20-joint ones; M 5-12 % faster on panda, sawyer and the 7-
+and 20-joint chains, 2 % on the 2-joint one, 1 % slower on ur5 (within the noise of the
+measurement). The others were mixed (C and Jdot 0-4 % slower almost everywhere, G 9 % slower
+on sawyer), so they keep CasADi's association.
 """
 
 from __future__ import annotations
