@@ -17,6 +17,9 @@
  * take over. Within 2 ulp of glibc's results (tests/test_trig.py measures it); one difference:
  * sin(-0) is +0 (keeping the sign needs a select per sine, which slowed panda's J).
  *
+ * robotgen_sincos does the same for an array of angles, four per vector: emit.py calls it once at
+ * the entry of each function of at most 4,000 operations for the angles that are its inputs.
+ *
  * The reduction needs IEEE double arithmetic evaluated as written. Where that is not promised,
  * robotgen_sin and robotgen_cos are libm's sin and cos (as with -DROBOTGEN_TRIG_LIBM): under
  * -ffast-math or -fassociative-math (which reassociate the reduction), MSVC's /fp:fast, excess
