@@ -17,7 +17,7 @@ of bench/scaling.py:
 * **reassociation**: every function emitted from the derivation with and without
   generator/latency.py's pass (otherwise the same emission and flags), timed the same way; with
   the operation counts and the latency model's critical path (latency.critical_path) of both.
-  This is what casadi_functions.REASSOCIATED (forward dynamics only) was chosen from.
+  This is what casadi_functions.REASSOCIATED (M and forward dynamics) was chosen from.
 
 Each figure is the median of three harness runs. Speed lives here, not in the tests.
 """

@@ -115,10 +115,10 @@ def _inline_trig(source: str) -> str:
 # local arrays that the calls are replaced by. Only functions with _hoist_input_checks' entry
 # test (whose input reads cannot be null past it) are rewritten; a sine or cosine of anything
 # else stays a call. Only in functions of at most _BATCH_MAX_OPS operations: `python
-# bench/emitted.py` (paired native samples, the same C with and without) measured the batch 4-44 %
-# faster on every function of panda, ur5, sawyer and 7- to 20-joint chains up to that size,
-# but the Coriolis matrices of the 14- and 20-joint chains (7,783 and 13,546 operations, most
-# of their time spent spilling to the stack) 6-9 % slower, the 10-joint one's (4,543) even.
+# bench/emitted.py` (paired native samples, the same C with and without) measured the batch 2-49 %
+# faster on M, C, G, J, Jdot and the inverse and forward dynamics of panda, ur5, sawyer and the
+# 2-, 7- and 20-joint chains, except the 20-joint chain's C (13,546 operations, most of its time
+# spent spilling to the stack): 9 % slower.
 _BATCH_MAX_OPS = 4000
 _LOAD = re.compile(r"^  (a\d+)=arg\[(\d+)\]\[(\d+)\];$")
 _ASSIGN = re.compile(r"^  (a\d+)=")
@@ -158,14 +158,14 @@ def _batch_trig_body(body: str) -> str:
         first = min(j for _, j in angles)
         n = max(j for _, j in angles) - first + 1
         declare = f"  casadi_real robotgen_c[{n}], robotgen_s[{n}];"
-        fill = [f"  robotgen_sincos(arg[{k}]{f' + {first}' if first else ''}, {n}, robotgen_c, robotgen_s);"]
+        fill = [f"  ROBOTGEN_SINCOS(arg[{k}]{f' + {first}' if first else ''}, {n}, robotgen_c, robotgen_s);"]
         slots = {key: key[1] - first for key in angles}
     else:
         n = len(angles)
         declare = f"  casadi_real robotgen_x[{n}], robotgen_c[{n}], robotgen_s[{n}];"
         slots = {key: i for i, key in enumerate(sorted(angles))}
         fill = [f"  robotgen_x[{slot}]=arg[{k}][{j}];" for (k, j), slot in slots.items()]
-        fill.append(f"  robotgen_sincos(robotgen_x, {n}, robotgen_c, robotgen_s);")
+        fill.append(f"  ROBOTGEN_SINCOS(robotgen_x, {n}, robotgen_c, robotgen_s);")
     order = list(angles)                       # first-use index -> input element
     out = [_SLOT.sub(lambda m: f"robotgen_{m.group(1)}[{slots[order[int(m.group(2))]]}]", line)
            for line in out]
@@ -176,7 +176,7 @@ def _batch_trig_body(body: str) -> str:
 def _batch_trig(source: str) -> str:
     """``source`` (after _inline_trig) with the sines and cosines of input elements computed in
     one robotgen_sincos call per function."""
-    if "robotgen_sincos" not in source:
+    if "ROBOTGEN_SINCOS" not in source:
         return source
     pieces, last = [], 0
     for start in _FUNCTION_START.finditer(source):

@@ -111,12 +111,12 @@ def test_batched_angles_are_the_inputs_they_were_read_from():
                     "  a3=sin(a2);\n  a1=(a1+a3);\n  a2=(a2+a0);\n  a3=sin(a2);\n  a0=cos(a0);\n"
                     "  if (res[0]!=0) res[0][0]=a1;\n  if (res[0]!=0) res[0][1]=a3;\n")
     code = text.split("casadi_f0(", 1)[1]
-    assert "robotgen_sincos(arg[0] + 1, 3, robotgen_c, robotgen_s);" in code
+    assert "ROBOTGEN_SINCOS(arg[0] + 1, 3, robotgen_c, robotgen_s);" in code
     assert "a1=robotgen_c[2];" in code and "a3=robotgen_s[0];" in code and "a0=robotgen_c[2];" in code
     assert "a3=robotgen_sin(a2);" in code                 # of a2 + a0: a call
     # the call follows the entry test (which may re-enter with zeros), the arrays are declared
     # with the other locals (C89)
-    assert code.index("robotgen_sincos(") > code.index("return casadi_f0(given")
+    assert code.index("ROBOTGEN_SINCOS(") > code.index("return casadi_f0(given")
     assert code.index("casadi_real robotgen_c[3], robotgen_s[3];") < code.index("if (!arg[0])")
 
 
@@ -125,20 +125,21 @@ def test_angles_of_two_inputs_are_gathered():
                     "  a3=sin(a2);\n  a1=(a1*a3);\n  if (res[0]!=0) res[0][0]=a1;\n")
     code = text.split("casadi_f0(", 1)[1]
     assert "robotgen_x[0]=arg[0][0];" in code and "robotgen_x[1]=arg[1][2];" in code
-    assert "robotgen_sincos(robotgen_x, 2, robotgen_c, robotgen_s);" in code
+    assert "ROBOTGEN_SINCOS(robotgen_x, 2, robotgen_c, robotgen_s);" in code
     assert "a1=robotgen_c[0];" in code and "a3=robotgen_s[1];" in code
 
 
-def test_batched_function_agrees_with_libm(tmp_path):
-    """The rewritten C compiled with our flags against the same source compiled with libm's calls
-    (-DROBOTGEN_TRIG_LIBM), on angles of every range, including the libm fallback."""
+def test_batched_function_computes_each_angles_sine_and_cosine(tmp_path):
+    """The rewritten C, compiled with our flags (the batch) and with -DROBOTGEN_TRIG_LIBM (libm's
+    calls through the same slots), against NumPy's cos and sin of each input element, on angles
+    of every range including the libm fallback: a wrong slot or a swapped array fails."""
     import subprocess
     from generator import toolchain
     body = "".join(f"  a0=arg[0]? arg[0][{j}] : 0;\n  a1=cos(a0);\n  a2=sin(a0);\n"
                    f"  if (res[0]!=0) res[0][{2 * j}]=a1;\n  if (res[0]!=0) res[0][{2 * j + 1}]=a2;\n"
                    for j in range(7))
     source = "typedef double casadi_real;\ntypedef long long casadi_int;\n" + _batched(body)
-    assert "robotgen_sincos(arg[0], 7," in source
+    assert "ROBOTGEN_SINCOS(arg[0], 7," in source and "=cos(" not in source
     (tmp_path / "f.c").write_text(source.replace("static int casadi_f0", "int casadi_f0", 1))
     libs = {}
     for tag, extra in (("inline", []), ("libm", ["-DROBOTGEN_TRIG_LIBM"])):
@@ -147,12 +148,13 @@ def test_batched_function_agrees_with_libm(tmp_path):
                         "-fPIC", "-o", str(lib), str(tmp_path / "f.c"), "-lm"], check=True)
         libs[tag] = ctypes.CDLL(str(lib))
     rng = np.random.default_rng(3)
-    for x in (rng.uniform(-4, 4, 7), rng.uniform(-1e5, 1e5, 7), np.array([0.1, 9e5, -2.0, np.pi, 1e300, -0.0, 5.0])):
-        got = {}
+    for x in (rng.uniform(-4, 4, 7), rng.uniform(-1e5, 1e5, 7),
+              np.array([0.1, 9e5, -2.0, np.pi, 1e300, -0.0, 5.0])):
+        want = np.empty(14)
+        want[0::2], want[1::2] = np.cos(x), np.sin(x)
         for tag, lib in libs.items():
             out = np.zeros(14)
             arg = (ctypes.c_void_p * 1)(x.ctypes.data)
             res = (ctypes.c_void_p * 1)(out.ctypes.data)
             assert lib.casadi_f0(arg, res, None, None, 0) == 0
-            got[tag] = out
-        np.testing.assert_allclose(got["inline"], got["libm"], rtol=0, atol=4e-16 * np.abs(got["libm"]).max())
+            np.testing.assert_allclose(out, want, rtol=0, atol=5e-16, err_msg=tag)

@@ -158,9 +158,14 @@ def test_fallback_is_libm_and_special_values(trig, f: str):
 
 
 @pytest.mark.parametrize("compiler_flags", [["-std=c89"], ["-std=c99", "-pedantic-errors"],
-                                            ["-x", "c++", "-std=c++17", "-pedantic-errors"]])
+                                            ["-x", "c++", "-std=c++17", "-pedantic-errors"],
+                                            # CasADi lets its users change the type
+                                            ["-Dcasadi_real=float", "-Werror=incompatible-pointer-types",
+                                             "-Werror=psabi"],
+                                            ["-O2", "-Wall", "-Werror"]])
 def test_emitted_file_compiles_as_c89_c99_and_cpp(models, tmp_path, compiler_flags):
-    """C89 gets libm's sin and cos (no inline functions there); C++ the plain path."""
+    """C89 gets libm's sin and cos (no inline functions there); C++ the plain path; a casadi_real
+    other than double libm's calls; plain -O2 (no AVX) compiles without a warning."""
     source = models("planar2").folder / "planar2_M.c"
     cc = toolchain.compiler()
     if "c++" in compiler_flags:
@@ -176,6 +181,6 @@ def test_emitted_functions_call_it(models):
     assert "#define ROBOTGEN_TRIG_H" in text
     code = text.split("static int casadi_f0(", 1)[1]
     # planar2: M = M(cos q2): computed at entry (q2 alone, read in place), read from there
-    assert "robotgen_sincos(arg[0] + 1, 1, robotgen_c, robotgen_s);" in code
+    assert "ROBOTGEN_SINCOS(arg[0] + 1, 1, robotgen_c, robotgen_s);" in code
     assert "=robotgen_c[0];" in code
     assert emit._TRIG_CALL.search(code) is None and "robotgen_cos(" not in code

@@ -40,6 +40,11 @@
 #define ROBOTGEN_TRIG_INLINE 1
 #include <stdint.h>
 #include <string.h>
+#if defined(__GNUC__) || defined(__clang__)
+#define ROBOTGEN_UNUSED __attribute__((unused))   /* a file may batch every sine it has */
+#else
+#define ROBOTGEN_UNUSED
+#endif
 
 /* The sine (lane 0) and cosine (lane 1) polynomials in z = r^2, evaluated together: one vector
  * of two doubles where the compiler has them (GCC and Clang compiling C), else (C++, other
@@ -60,7 +65,7 @@ static inline robotgen_pair robotgen_fma_pair(robotgen_pair z, robotgen_pair a, 
 #define ROBOTGEN_LANE(p, i) ((p).v[i])
 #endif
 
-static inline double robotgen_trig(double x, int shift) {
+ROBOTGEN_UNUSED static inline double robotgen_trig(double x, int shift) {
   const double INV_PIO2 = 6.36619772367581382433e-01, SHIFTER = 6755399441055744.0,
                P1 = 1.57079632673412561417e+00, P2 = 6.07710050630396597660e-11,
                P3 = 2.02226624879595063154e-21;
@@ -99,12 +104,12 @@ static inline double robotgen_trig(double x, int shift) {
   return out;
 }
 
-static inline double robotgen_sin(double x) {
+ROBOTGEN_UNUSED static inline double robotgen_sin(double x) {
   double y = robotgen_trig(x, 0);
   return fabs(x) < 8.0e5 ? y : sin(x);
 }
 
-static inline double robotgen_cos(double x) {
+ROBOTGEN_UNUSED static inline double robotgen_cos(double x) {
   double y = robotgen_trig(x, 1);
   return fabs(x) < 8.0e5 ? y : cos(x);
 }
@@ -120,15 +125,19 @@ static inline double robotgen_cos(double x) {
 #if (defined(__GNUC__) || defined(__clang__)) && !defined(__cplusplus) && !defined(ROBOTGEN_TRIG_SCALAR)
 #define ROBOTGEN_TRIG_BATCH 4
 typedef double robotgen_quad __attribute__((vector_size(32)));
-typedef int64_t robotgen_quad_bits __attribute__((vector_size(32)));
+typedef uint64_t robotgen_quad_bits __attribute__((vector_size(32)));
+typedef int64_t robotgen_quad_mask __attribute__((vector_size(32)));
 
 /* libm's results for the angles beyond |x| = 8e5 (and infinities and NaN): out of line */
-__attribute__((noinline, cold)) static void robotgen_sincos_far(robotgen_quad X, int n, double *c, double *s) {
+__attribute__((noinline, cold)) static void robotgen_sincos_far(double x0, double x1, double x2, double x3, int n,
+                                                              double *c, double *s) {
+  double x[4];
   int i;
+  x[0] = x0; x[1] = x1; x[2] = x2; x[3] = x3;   /* lanes, not the vector: no ABI change without AVX */
   for (i = 0; i < n; ++i)
-    if (!(fabs(X[i]) < 8.0e5)) {
-      s[i] = sin(X[i]);
-      c[i] = cos(X[i]);
+    if (!(fabs(x[i]) < 8.0e5)) {
+      s[i] = sin(x[i]);
+      c[i] = cos(x[i]);
     }
 }
 
@@ -138,7 +147,8 @@ __attribute__((always_inline)) static inline void robotgen_sincos4(robotgen_quad
                P1 = 1.57079632673412561417e+00, P2 = 6.07710050630396597660e-11,
                P3 = 2.02226624879595063154e-21;
   robotgen_quad t, k, r, z, ps, pc, S, C, hz, v, ax;
-  robotgen_quad_bits q, pick, sb, cb, near, one = {1, 1, 1, 1}, two = {2, 2, 2, 2};
+  robotgen_quad_bits q, pick, sb, cb, one = {1, 1, 1, 1}, two = {2, 2, 2, 2};
+  robotgen_quad_mask near;
   int i;
   t = X * INV_PIO2 + SHIFTER;
   k = t - SHIFTER;
@@ -167,10 +177,10 @@ __attribute__((always_inline)) static inline void robotgen_sincos4(robotgen_quad
     c[i] = C[i];
   }
   memcpy(&q, &X, sizeof q);
-  q &= 0x7fffffffffffffffLL;                  /* |x| */
+  q &= 0x7fffffffffffffffULL;                 /* |x| */
   memcpy(&ax, &q, sizeof ax);
   near = ax < 8.0e5;                          /* all ones where the reduction holds */
-  if (__builtin_expect(!(near[0] & near[1] & near[2] & near[3]), 0)) robotgen_sincos_far(X, n, c, s);
+  if (__builtin_expect(!(near[0] & near[1] & near[2] & near[3]), 0)) robotgen_sincos_far(X[0], X[1], X[2], X[3], n, c, s);
 }
 
 __attribute__((always_inline)) static inline void robotgen_sincos(const double *x, int n, double *c, double *s) {
@@ -200,4 +210,18 @@ static inline void robotgen_sincos(const double *x, int n, double *c, double *s)
 #define robotgen_sincos(x, n, c, s) do { int robotgen_i; for (robotgen_i = 0; robotgen_i < (n); ++robotgen_i) { \
     (c)[robotgen_i] = cos((x)[robotgen_i]); (s)[robotgen_i] = sin((x)[robotgen_i]); } } while (0)
 #endif
+
+/* What emit.py writes: robotgen_sincos on casadi_real arrays. casadi_real is double unless the
+ * generated files are compiled with it defined otherwise; then each angle takes libm's calls
+ * (the test is a constant that the compiler folds away). The (void) reads keep an array whose
+ * sines a function never uses from a "set but not used" warning. */
+#define ROBOTGEN_SINCOS(x, n, c, s) do { \
+    if (sizeof *(x) == sizeof(double)) { \
+      robotgen_sincos((const double *)(x), (n), (double *)(c), (double *)(s)); \
+    } else { \
+      int robotgen_j; \
+      for (robotgen_j = 0; robotgen_j < (n); ++robotgen_j) { \
+        (c)[robotgen_j] = cos((x)[robotgen_j]); (s)[robotgen_j] = sin((x)[robotgen_j]); } \
+    } \
+    (void)(c); (void)(s); } while (0)
 #endif
