@@ -127,6 +127,12 @@ def _cholesky_solve(A: ca.SX, b: ca.SX) -> ca.SX:
     return cholesky_apply(cholesky_factor(A), b)
 
 
+def bias_of(tau: ca.SX, qdd: ca.SX) -> ca.SX:
+    """The Newton-Euler bias C qd + G: the torques ``tau`` at qdd = 0 (CasADi drops the terms
+    that vanish, as a derivation with zero accelerations would)."""
+    return ca.substitute(tau, qdd, ca.SX.zeros(qdd.shape))
+
+
 @dataclass(frozen=True)
 class CoreExpressions:
     """The translated derivation: input symbols and the expressions of every core output."""
@@ -207,7 +213,7 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
     coulomb = ca.DM([j.coulomb for j in chain.joints])
     # Newton-Euler terms (the check compares them with M qdd + C qd + G); the joint law adds
     # armature and friction (joint_law.py, the one definition).
-    bias = mat(dyn.rigid_bias)
+    bias = bias_of(mat(dyn.rigid_tau), qdd)
     tau_id = joint_law.inverse_dynamics(mat(dyn.rigid_tau), qdd, qd, armature, viscous, coulomb, ca.sign)
     b_fd = joint_law.forward_dynamics_rhs(tau, bias, qd, viscous, coulomb, ca.sign)
     qdd_fd = _cholesky_solve(M + ca.diag(armature), b_fd)

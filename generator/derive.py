@@ -437,7 +437,6 @@ class Dynamics:
     qdd: tuple[sp.Symbol, ...]    # joint accelerations of rigid_tau
     rigid_tau: Mat                # rigid-body M qdd + C qd + G (n x 1) by Newton-Euler; no
                                   # armature or friction (joint_law.py adds them)
-    rigid_bias: Mat               # rigid-body C qd + G (n x 1), rigid_tau at qdd = 0
     M_shared: Mat                 # M again, as S_i . Ic_j S_j over the base-frame composite
                                   # bodies of C: cheaper where C is computed anyway (all)
     G_shared: Mat                 # G again, as -S_i . [hc_i x g; mc_i g] over those bodies (all)
@@ -680,8 +679,9 @@ def dynamics(kin: Kinematics, standard_parameters: bool = False) -> Dynamics:
     M = mass_matrix(steps, bodies, b)
     G = gravity_torques(steps, bodies, g, b)
     qdd = tuple(sp.Symbol(f"qdd{i + 1}", real=True) for i in range(n))
+    # the bias C qd + G is tau at qdd = 0, set after translation (casadi_functions.bias_of):
+    # a second pass here would cost sawyer's derivation 0.16 s for one operation more
     tau = newton_euler(steps, bodies, kin.qd, qdd, g, b)
-    bias = newton_euler(steps, bodies, kin.qd, (sp.Integer(0),) * n, g, b)
     params = Parameters(kin.parameters.symbolic or standard_parameters, tuple(pf.values.items()))
     rhs: tuple[sp.Symbol, ...] = ()
     qdd_articulated = None
@@ -691,7 +691,7 @@ def dynamics(kin: Kinematics, standard_parameters: bool = False) -> Dynamics:
         qdd_articulated = Mat(articulated_forward(steps, bodies, armature, rhs, b))
     return Dynamics(kin, params, b.freeze(), Mat(M), Mat(C), Mat(G),
                     tuple(w.com for w in world), tuple(w.kinetic for w in world),
-                    tuple(w.potential for w in world), Mat(g), qdd, Mat(tau), Mat(bias), Mat(M_shared),
+                    tuple(w.potential for w in world), Mat(g), qdd, Mat(tau), Mat(M_shared),
                     Mat(G_shared), rhs, qdd_articulated)
 
 

@@ -23,7 +23,7 @@ import numpy as np
 import sympy as sp
 
 from . import joint_law
-from .casadi_functions import _cholesky_solve, count_operations, translate_program
+from .casadi_functions import _cholesky_solve, bias_of, count_operations, translate_program
 from .derive import Dynamics, dynamics, kinematics
 from .description import Chain
 from .errors import BuildError
@@ -66,8 +66,8 @@ def _translate_standard(dyn: Dynamics) -> _Symbols:
     for i in range(n):
         env[kin.q[i]], env[kin.qd[i]], env[dyn.qdd[i]] = q[i], qd[i], qdd[i]
     mat = translate_program(dyn, env)
-    return _Symbols(q, qd, qdd, pi, pj, mat(dyn.M), mat(dyn.C), mat(dyn.G), mat(dyn.rigid_tau),
-                    mat(dyn.rigid_bias))
+    tau = mat(dyn.rigid_tau)
+    return _Symbols(q, qd, qdd, pi, pj, mat(dyn.M), mat(dyn.C), mat(dyn.G), tau, bias_of(tau, qdd))
 
 
 def _linear_jacobian(expr: ca.SX, pi: ca.SX, what: str) -> ca.SX:

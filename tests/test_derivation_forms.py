@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import generator
-from generator.casadi_functions import core_expressions
+from generator.casadi_functions import bias_of, core_expressions
 from generator.derive import derive
 
 pin = pytest.importorskip("pinocchio")
@@ -86,7 +86,7 @@ def test_every_form_matches_pinocchio(forms):
              "J_tip_local": mat(kin.J_tip[1]), "Jdot": mat(kin.Jdot), "fk": mat(kin.fk),
              "Jdot_local": mat(kin.Jdot_local), "fk_local": mat(kin.fk_local),
              "M": mat(dyn.M), "M_shared": mat(dyn.M_shared), "C": mat(dyn.C), "G": mat(dyn.G),
-             "G_shared": mat(dyn.G_shared), "bias": mat(dyn.rigid_bias)}
+             "G_shared": mat(dyn.G_shared), "bias": bias_of(mat(dyn.rigid_tau), core.symbols["qdd"])}
     f = ca.Function("forms", [q_, qd_], list(exprs.values()))
     rng = np.random.default_rng(5)
     worst: dict[str, float] = {}

@@ -27,8 +27,8 @@ from generator.derive import derive  # noqa: E402
 # Recorded with CasADi 3.8.2 from this repository's derivation (see the module docstring).
 RECORDED: dict[str, dict[str, int]] = {
     "panda": {"fk": 143, "J": 161, "Jdot": 532, "M": 409, "C": 2798, "G": 95, "bias": 727, "inverse_dynamics": 747, "forward_dynamics": 1352, "all": 3364},
-    "puma560": {"fk": 119, "J": 77, "Jdot": 394, "M": 205, "C": 1752, "G": 44, "bias": 362, "inverse_dynamics": 430, "forward_dynamics": 741, "all": 2116},
-    "sawyer": {"fk": 304, "J": 277, "Jdot": 678, "M": 991, "C": 3787, "G": 156, "bias": 1086, "inverse_dynamics": 1131, "forward_dynamics": 2296, "all": 4475},
+    "puma560": {"fk": 119, "J": 77, "Jdot": 394, "M": 205, "C": 1752, "G": 44, "bias": 361, "inverse_dynamics": 430, "forward_dynamics": 741, "all": 2116},
+    "sawyer": {"fk": 304, "J": 277, "Jdot": 678, "M": 991, "C": 3787, "G": 156, "bias": 1085, "inverse_dynamics": 1131, "forward_dynamics": 2295, "all": 4475},
     "ur5": {"fk": 126, "J": 99, "Jdot": 395, "M": 204, "C": 1377, "G": 47, "bias": 386, "inverse_dynamics": 413, "forward_dynamics": 737, "all": 1735},
 }
 
