@@ -1,7 +1,7 @@
 """What the emitted C's own rewrites buy, natively: the inlined sine and cosine and the
 reassociated sums of forward dynamics, each against the same code without it.
 
-    python bench/emitted.py [ROBOT ...] [--chains 2,7,20] [--repeats N]
+    python bench/emitted.py [ROBOT ...] [--chains 2,7,20] [--repeats N] [--sections trig,batch,forms,reassociation]
 
 For each robot (a name in robots/ or a YAML; default panda ur5 sawyer) and each synthetic chain
 of bench/scaling.py:
@@ -14,6 +14,9 @@ of bench/scaling.py:
   vector at entry (robotgen_sincos, emit._batch_trig, whatever the function's size) against the
   same emission with one call per sine and cosine, timed the same way, with each function's
   operation count (emit._BATCH_MAX_OPS, the size up to which builds batch, was chosen from it).
+* **J's forms**: the four forms of J the derivation builds (casadi_functions._quickest picks one
+  by operations plus critical path), each emitted alone and timed paired against the form of
+  fewest operations; with each form's operations and critical path.
 * **reassociation**: every function emitted from the derivation with and without
   generator/latency.py's pass (otherwise the same emission and flags), timed the same way; with
   the operation counts and the latency model's critical path (latency.critical_path) of both.
@@ -41,7 +44,7 @@ import run  # noqa: E402  (bench/run.py: the harness and its parser)
 import scaling  # noqa: E402
 from generator import emit, latency, toolchain  # noqa: E402
 from generator.casadi_functions import (REASSOCIATED, build_functions, core_expressions,  # noqa: E402
-                                         count_operations)
+                                         count_operations, quickest_index, translate_program)
 from generator.functions import FUNCTIONS as FUNCTION_DEFS  # noqa: E402
 from generator.derive import derive  # noqa: E402
 
@@ -108,6 +111,44 @@ def batch_change(chain, repeats: int) -> dict[str, tuple[float, int]]:
     return {name: (a[name] / b[name] - 1, count_operations(specs[name].function)) for name in FUNCTIONS}
 
 
+JACOBIAN_FORMS = ("base axes, arms summed", "link 1 axes, arms summed", "base axes, from the tip",
+                  "link 1 axes, from the tip")
+
+
+def jacobian_forms(chain, repeats: int) -> list[tuple[str, int, float, float, bool]]:
+    """[(form, operations, critical path, native time / the fewest-operations form's, chosen)]."""
+    dyn = derive(chain)
+    kin = dyn.kinematics
+    core = core_expressions(dyn)
+    q = core.symbols["q"]
+    env = {kin.q[i]: q[i] for i in range(kin.n)}
+    env.update({s: ca.SX.sym(s.name) for s in (*kin.qd, *dyn.qdd, *dyn.rhs)})
+    mat = translate_program(dyn, env)
+    spec = build_functions(dyn)["J"]
+    forms = [mat(m) for m in (kin.J, kin.J_local, *kin.J_tip)]
+    functions = [ca.Function(spec.function.name(), [q], [ca.densify(y)], spec.function.name_in(),
+                             spec.function.name_out(), {"cse": True}) for y in forms]
+    ops = [count_operations(f) for f in functions]
+    paths = [latency.critical_path(f) for f in functions]
+    choice = quickest_index([q], forms)
+    is_chosen = [k == choice for k in range(len(forms))]
+    fewest = ops.index(min(ops))
+    times = [1.0] * len(functions)
+    with tempfile.TemporaryDirectory() as tmp:
+        libs = []
+        for k, f in enumerate(functions):
+            folder = Path(tmp) / f"form{k}"
+            folder.mkdir()
+            files = emit.write_c(chain.name, {"J": dataclasses.replace(spec, function=f)}, folder,
+                                 "bench/emitted.py")
+            libs.append(library(folder, chain.name, [x for x in files if x.endswith(".c")], f"form{k}", []))
+        for k in range(len(functions)):
+            if k != fewest:
+                a, b = paired(libs[k], chain.name, libs[fewest], chain.name, ["J"], repeats)
+                times[k] = a["J"] / b["J"]
+    return [(JACOBIAN_FORMS[k], ops[k], paths[k], times[k], is_chosen[k]) for k in range(len(functions))]
+
+
 def reassociation(chain, repeats: int) -> dict[str, tuple[float, int, int, float, float]]:
     """{function: (time with the pass / without - 1, operations without, with, critical paths
     without, with)} of the chain's functions (casadi_functions.REASSOCIATED says which the
@@ -145,43 +186,55 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("robots", nargs="*", default=["panda", "ur5", "sawyer"])
     parser.add_argument("--chains", default="2,7,20", help="synthetic chains (bench/scaling.py)")
     parser.add_argument("--repeats", type=int, default=1001, help="harness samples per run")
+    parser.add_argument("--sections", default="trig,batch,forms,reassociation",
+                        help="which comparisons to run (comma-separated)")
     args = parser.parse_args(argv)
+    sections = set(args.sections.split(","))
     with tempfile.TemporaryDirectory() as tmp:
-        targets = [(r, r) for r in args.robots]
+        rows = [(Path(r).stem if r.endswith(".yaml") else r, r) for r in args.robots]
         for n in [int(x) for x in args.chains.split(",") if x]:
             path = Path(tmp) / f"chain{n}.yaml"
             path.write_text(scaling.chain_yaml(n))
-            targets.append((f"chain{n}", path))
-        print("inlined sin/cos against libm's (the same C files): change of the median native time")
-        print(f"{'robot':10s}" + "".join(f"{f:>18s}" for f in FUNCTIONS))
-        rows = []
-        for label, robot in targets:
-            model = generator.load(robot, out=Path(tmp) / "build", verbose=False) \
-                if isinstance(robot, Path) else generator.load(robot, verbose=False)
-            change = trig_change(model, args.repeats)
-            print(f"{label:10s}" + "".join(f"{100 * change[f]:>17.1f}%" for f in FUNCTIONS), flush=True)
-            rows.append((label, robot))
-        print("\nsines and cosines of the joint angles four per vector at entry against one call each: "
-              f"change of the median native time [operations] (builds batch up to "
-              f"{emit._BATCH_MAX_OPS} operations)")
-        print(f"{'robot':10s}" + "".join(f"{f:>18s}" for f in FUNCTIONS))
-        for label, robot in rows:
-            result = batch_change(generator.read(robot), args.repeats)
-            print(f"{label:10s}" + "".join(f"{f'{100 * result[f][0]:.1f}% [{result[f][1]}]':>18s}"
-                                           for f in FUNCTIONS), flush=True)
-        print("\nlatency.reassociate applied against not: change of the median native time "
-              f"(the builds apply it to: {', '.join(sorted(REASSOCIATED))})")
-        print(f"{'robot':10s}" + "".join(f"{f:>18s}" for f in FUNCTIONS))
-        paths = []
-        for label, robot in rows:
-            result = reassociation(generator.read(robot), args.repeats)
-            print(f"{label:10s}" + "".join(f"{100 * result[f][0]:>17.1f}%" for f in FUNCTIONS), flush=True)
-            paths.append((label, result))
-        print("\noperations | critical path (latency model cycles), without -> with the pass")
-        print(f"{'robot':10s}" + "".join(f"{f:>24s}" for f in FUNCTIONS))
-        for label, result in paths:
-            print(f"{label:10s}" + "".join(f"{f'{r[1]}->{r[2]} | {r[3]:.0f}->{r[4]:.0f}':>24s}"
-                                           for r in (result[f] for f in FUNCTIONS)))
+            rows.append((f"chain{n}", path))
+        if "trig" in sections:
+            print("inlined sin/cos against libm's (the same C files): change of the median native time")
+            print(f"{'robot':10s}" + "".join(f"{f:>18s}" for f in FUNCTIONS))
+            for label, robot in rows:
+                model = generator.load(robot, out=Path(tmp) / "build", verbose=False) \
+                    if isinstance(robot, Path) else generator.load(robot, verbose=False)
+                change = trig_change(model, args.repeats)
+                print(f"{label:10s}" + "".join(f"{100 * change[f]:>17.1f}%" for f in FUNCTIONS), flush=True)
+        if "batch" in sections:
+            print("\nsines and cosines of the joint angles four per vector at entry against one call each: "
+                  f"change of the median native time [operations] (builds batch up to "
+                  f"{emit._BATCH_MAX_OPS} operations)")
+            print(f"{'robot':10s}" + "".join(f"{f:>18s}" for f in FUNCTIONS))
+            for label, robot in rows:
+                result = batch_change(generator.read(robot), args.repeats)
+                print(f"{label:10s}" + "".join(f"{f'{100 * result[f][0]:.1f}% [{result[f][1]}]':>18s}"
+                                               for f in FUNCTIONS), flush=True)
+        if "forms" in sections:
+            print("\nJ's forms: operations | critical path | native time against the form of fewest "
+                  "operations (* the form the build takes)")
+            print(f"{'robot':14s}" + "".join(f"{f:>30s}" for f in JACOBIAN_FORMS))
+            for label, robot in rows:
+                forms = jacobian_forms(generator.read(robot), args.repeats)
+                print(f"{label:14s}" + "".join(f"{f'{o} | {p:.0f} | {t:.2f}' + ('*' if c else ' '):>30s}"
+                                               for _, o, p, t, c in forms), flush=True)
+        if "reassociation" in sections:
+            print("\nlatency.reassociate applied against not: change of the median native time "
+                  f"(the builds apply it to: {', '.join(sorted(REASSOCIATED))})")
+            print(f"{'robot':10s}" + "".join(f"{f:>18s}" for f in FUNCTIONS))
+            paths = []
+            for label, robot in rows:
+                result = reassociation(generator.read(robot), args.repeats)
+                print(f"{label:10s}" + "".join(f"{100 * result[f][0]:>17.1f}%" for f in FUNCTIONS), flush=True)
+                paths.append((label, result))
+            print("\noperations | critical path (latency model cycles), without -> with the pass")
+            print(f"{'robot':10s}" + "".join(f"{f:>24s}" for f in FUNCTIONS))
+            for label, result in paths:
+                print(f"{label:10s}" + "".join(f"{f'{r[1]}->{r[2]} | {r[3]:.0f}->{r[4]:.0f}':>24s}"
+                                               for r in (result[f] for f in FUNCTIONS)))
     print(f"\nmedians of {ROUNDS} runs of bench/harness.c --against, {args.repeats} samples each; "
           f"flags {' '.join(toolchain.cflags())}")
     return 0

@@ -169,22 +169,24 @@ def _fewest_operations(inputs: list[ca.SX], candidates: list[ca.SX], index: bool
     return best if index else candidates[best]
 
 
-# A candidate whose critical path (latency.critical_path) is longer than the shortest by more
-# than this fraction is not taken, whatever its operation count.
-_PATH_SLACK = 0.05
-
-
 def _quickest(inputs: list[ca.SX], candidates: list[ca.SX]) -> ca.SX:
-    """Of equal expressions built along different derivations, the one with the fewest
-    operations after cse among those whose critical path is within _PATH_SLACK of the shortest:
-    J's forms differ more in their longest chain of dependent operations than in their number
-    (the arms summed from the tip after the last link's pose, or formed in the joints' axes
-    alongside it), and the chain is what sets their time."""
+    """Of equal expressions built along different derivations, the one with the least sum of
+    its operation count after cse and its critical path (latency.critical_path, in cycles): J's
+    forms differ more in their longest chain of dependent operations than in their number (the
+    arms summed from the tip after the last link's pose, or formed in the joints' axes alongside
+    it), and the two weigh about alike in their native times. `python bench/emitted.py
+    --sections forms` times the four forms side by side (paired native samples): the sum picks the
+    fastest form or one within 1 % of it on panda, ur5, sawyer, baxter_left, xarm7 (as written and
+    with its angles snapped) and 7- and 20-joint chains; the fewest operations alone would take
+    a form 1.32x slower on baxter_left, the shortest path alone one 1.08x slower on xarm7."""
+    return candidates[quickest_index(inputs, candidates)]
+
+
+def quickest_index(inputs: list[ca.SX], candidates: list[ca.SX]) -> int:
+    """The index of the candidate _quickest takes (the first on a tie)."""
     functions = [ca.Function("candidate", inputs, [ca.densify(y)], {"cse": True}) for y in candidates]
-    paths = [latency.critical_path(f) for f in functions]
-    ops = [count_operations(f) if p <= (1 + _PATH_SLACK) * min(paths) else float("inf")
-           for f, p in zip(functions, paths)]
-    return candidates[ops.index(min(ops))]
+    scores = [count_operations(f) + latency.critical_path(f) for f in functions]
+    return scores.index(min(scores))
 
 
 def core_expressions(dyn: Dynamics) -> CoreExpressions:
