@@ -44,7 +44,8 @@ import run  # noqa: E402  (bench/run.py: the harness and its parser)
 import scaling  # noqa: E402
 from generator import emit, latency, toolchain  # noqa: E402
 from generator.casadi_functions import (REASSOCIATED, build_functions, core_expressions,  # noqa: E402
-                                         count_operations, quickest_index, translate_program)
+                                         count_operations, jacobian_forms, quickest_index,
+                                         translate_program)
 from generator.functions import FUNCTIONS as FUNCTION_DEFS  # noqa: E402
 from generator.derive import derive  # noqa: E402
 
@@ -115,17 +116,16 @@ JACOBIAN_FORMS = ("base axes, arms summed", "link 1 axes, arms summed", "base ax
                   "link 1 axes, from the tip")
 
 
-def jacobian_forms(chain, repeats: int) -> list[tuple[str, int, float, float, bool]]:
+def time_jacobian_forms(chain, repeats: int) -> list[tuple[str, int, float, float, bool]]:
     """[(form, operations, critical path, native time / the fewest-operations form's, chosen)]."""
     dyn = derive(chain)
     kin = dyn.kinematics
-    core = core_expressions(dyn)
-    q = core.symbols["q"]
+    q = ca.SX.sym("q", kin.n)
     env = {kin.q[i]: q[i] for i in range(kin.n)}
     env.update({s: ca.SX.sym(s.name) for s in (*kin.qd, *dyn.qdd, *dyn.rhs)})
     mat = translate_program(dyn, env)
     spec = build_functions(dyn)["J"]
-    forms = [mat(m) for m in (kin.J, kin.J_local, *kin.J_tip)]
+    forms = jacobian_forms(kin, env, mat)
     functions = [ca.Function(spec.function.name(), [q], [ca.densify(y)], spec.function.name_in(),
                              spec.function.name_out(), {"cse": True}) for y in forms]
     ops = [count_operations(f) for f in functions]
@@ -218,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
                   "operations (* the form the build takes)")
             print(f"{'robot':14s}" + "".join(f"{f:>30s}" for f in JACOBIAN_FORMS))
             for label, robot in rows:
-                forms = jacobian_forms(generator.read(robot), args.repeats)
+                forms = time_jacobian_forms(generator.read(robot), args.repeats)
                 print(f"{label:14s}" + "".join(f"{f'{o} | {p:.0f} | {t:.2f}' + ('*' if c else ' '):>30s}"
                                                for _, o, p, t, c in forms), flush=True)
         if "reassociation" in sections:

@@ -15,7 +15,7 @@ import casadi as ca
 import sympy as sp
 
 from . import joint_law, latency
-from .derive import Dynamics
+from .derive import Dynamics, Kinematics, jacobian_from_tip
 from .errors import BuildError
 from .functions import FUNCTIONS, Dims, FunctionDef, dimensions
 from .program import Backend, UnsupportedExpression, power_by_products, walk
@@ -145,8 +145,7 @@ class CoreExpressions:
 def translate_program(dyn: Dynamics, env: dict[sp.Symbol, ca.SX]) -> Callable[[sp.MatrixBase], ca.SX]:
     """Translate every assignment of the derivation's program into ``env`` (which holds the
     inputs' SX symbols); returns the translator of a matrix of the derivation to a dense SX."""
-    tip = dyn.kinematics.tip_program
-    for sym, expr in dyn.program.assignments + (tip.assignments if tip else ()):
+    for sym, expr in dyn.program.assignments:
         env[sym] = _translate(expr, env)
 
     def mat(m: sp.MatrixBase) -> ca.SX:
@@ -169,9 +168,21 @@ def _fewest_operations(inputs: list[ca.SX], candidates: list[ca.SX], index: bool
     return best if index else candidates[best]
 
 
-def _quickest(inputs: list[ca.SX], candidates: list[ca.SX]) -> ca.SX:
-    """Of equal expressions built along different derivations, the one with the least sum of
-    its operation count after cse and its critical path (latency.critical_path, in cycles): J's
+def jacobian_forms(kin: Kinematics, env: dict[sp.Symbol, ca.SX],
+                   mat: Callable[[sp.MatrixBase], ca.SX]) -> list[ca.SX]:
+    """J's four forms: arms summed in base axes, in link frame 1's, and from the tip in either
+    (derive.jacobian_from_tip, whose program is translated into ``env`` here; ``mat`` is
+    translate_program's translator over ``env``)."""
+    program, tip_forms = jacobian_from_tip(kin)
+    for sym, expr in program.assignments:
+        env[sym] = _translate(expr, env)
+    return [mat(kin.J), mat(kin.J_local), *map(mat, tip_forms)]
+
+
+def quickest_index(inputs: list[ca.SX], candidates: list[ca.SX]) -> int:
+    """Of equal expressions built along different derivations, the index of the one with the
+    least sum of its operation count after cse and its critical path (latency.critical_path, in
+    cycles; the first on a tie): J's
     forms differ more in their longest chain of dependent operations than in their number (the
     arms summed from the tip after the last link's pose, or formed in the joints' axes alongside
     it), and the two weigh about alike in their native times. `python bench/emitted.py
@@ -179,11 +190,6 @@ def _quickest(inputs: list[ca.SX], candidates: list[ca.SX]) -> ca.SX:
     fastest form or one within 1 % of it on panda, ur5, sawyer, baxter_left, xarm7 (as written and
     with its angles snapped) and 7- and 20-joint chains; the fewest operations alone would take
     a form 1.32x slower on baxter_left, the shortest path alone one 1.08x slower on xarm7."""
-    return candidates[quickest_index(inputs, candidates)]
-
-
-def quickest_index(inputs: list[ca.SX], candidates: list[ca.SX]) -> int:
-    """The index of the candidate _quickest takes (the first on a tie)."""
     functions = [ca.Function("candidate", inputs, [ca.densify(y)], {"cse": True}) for y in candidates]
     scores = [count_operations(f) + latency.critical_path(f) for f in functions]
     return scores.index(min(scores))
@@ -209,14 +215,16 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
     mat = translate_program(dyn, env)
     M, C, G = mat(dyn.M), mat(dyn.C), mat(dyn.G)
     J, Jdot, fk = mat(kin.J), mat(kin.Jdot), mat(kin.fk)
-    J_quickest = _quickest([q], [J, mat(kin.J_local), *map(mat, kin.J_tip)])
+    J_forms = jacobian_forms(kin, env, mat)
+    J_quickest = J_forms[quickest_index([q], J_forms)]
     armature = ca.DM([j.armature for j in chain.joints])
     viscous = ca.DM([j.viscous for j in chain.joints])
     coulomb = ca.DM([j.coulomb for j in chain.joints])
     # Newton-Euler terms (the check compares them with M qdd + C qd + G); the joint law adds
     # armature and friction (joint_law.py, the one definition).
-    bias = bias_of(mat(dyn.rigid_tau), qdd)
-    tau_id = joint_law.inverse_dynamics(mat(dyn.rigid_tau), qdd, qd, armature, viscous, coulomb, ca.sign)
+    rigid_tau = mat(dyn.rigid_tau)
+    bias = bias_of(rigid_tau, qdd)
+    tau_id = joint_law.inverse_dynamics(rigid_tau, qdd, qd, armature, viscous, coulomb, ca.sign)
     b_fd = joint_law.forward_dynamics_rhs(tau, bias, qd, viscous, coulomb, ca.sign)
     qdd_fd = _cholesky_solve(M + ca.diag(armature), b_fd)
     if dyn.qdd_articulated is not None:

@@ -165,20 +165,24 @@ class Kinematics:
                                   # the fixed rotation about joint i's axis folded into it)
     Jdot_local: Mat | None = None  # Jdot and fk again, like J_local
     fk_local: Mat | None = None
-    J_tip: tuple[Mat, ...] = ()  # J with the arms accumulated from the tip in joint axes
-                                 # (_jacobian_from_tip): in the base's axes, in link 1's
-    tip_program: Program | None = None  # the assignments J_tip adds after ``program``
+    frames: tuple[JointFrame, ...] = ()  # per joint, as _link_frames bound them (jacobian_from_tip)
+    frames_local: tuple[JointFrame, ...] = ()  # the same in link frame 1's axes, joints 2..n
 
     @property
     def n(self) -> int:
         return self.chain.n
 
 
+# A joint frame's rotation R_j (axes before the joint's motion), the fixed rotation Rf from the
+# previous link frame to it and the (cos, sin) of the joint's rotation.
+JointFrame = tuple[sp.Matrix, sp.Matrix, tuple[sp.Expr, sp.Expr]]
+
+
 def _link_frames(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp.Symbol, ...],
                  trig: list[tuple[sp.Expr, sp.Expr]], shifted: dict[int, tuple[sp.Expr, sp.Expr]],
                  first: int, R_prev: sp.Matrix, p_prev: sp.Matrix,
                  legs: list[tuple[sp.Matrix, sp.Matrix]] | None = None,
-                 frames: list[tuple[sp.Matrix, sp.Matrix, tuple[sp.Expr, sp.Expr]]] | None = None
+                 frames: list[JointFrame] | None = None
                  ) -> tuple[list[Mat], list[Mat], list[Mat], list[Mat], list[Mat]]:
     """Rotations R_k, origins p_k, axes z_i, points o_i and motion vectors S_i of joints
     ``first``..n, from the pose (R_prev, p_prev) of link frame ``first - 1``; appends to
@@ -188,8 +192,7 @@ def _link_frames(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp
     before a y axis) is folded into the joint's angle: ``shifted[i]`` holds cos and sin of
     q_i + alpha (bound once, shared by every pass and by joint_steps). ``legs`` (if given)
     receives per joint the displacements p_{i-1} -> o_i and o_i -> p_i; ``frames`` (if given)
-    the joint frame's rotation R_j (axes before the joint's motion), the fixed rotation Rf
-    from the previous link frame to it and the (cos, sin) of the joint's rotation.
+    its JointFrame.
     """
     Rs, ps, axes, points, S = [], [], [], [], []
     for i in range(first, chain.n):
@@ -252,8 +255,7 @@ def _velocities(S: list[Mat], qd: tuple[sp.Symbol, ...], b: ProgramBuilder
 def _link1_coordinates(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp.Symbol, ...],
                        qd: tuple[sp.Symbol, ...], trig: list[tuple[sp.Expr, sp.Expr]],
                        shifted: dict[int, tuple[sp.Expr, sp.Expr]], R1: Mat, p1: Mat,
-                       frames: list[tuple[sp.Matrix, sp.Matrix, tuple[sp.Expr, sp.Expr]]] | None = None
-                       ) -> "Coordinates":
+                       frames: list[JointFrame] | None = None) -> "Coordinates":
     """The base-frame quantities of the dynamics in the axes of link frame 1 (pose R1, p1).
 
     Joint 1's motion vector is a constant there and q_1 drops out of every link pose, so the
@@ -298,8 +300,7 @@ def _kinematics_via_link1(chain: Chain, loc: "Coordinates", tool: tuple[sp.Matri
 
 
 def _jacobian_from_tip(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp.Symbol, ...],
-                       frames: list[tuple[sp.Matrix, sp.Matrix, tuple[sp.Expr, sp.Expr]]],
-                       axes: list[sp.Matrix], outer: list[sp.Matrix | None],
+                       frames: list[JointFrame], axes: list[sp.Matrix], outer: list[sp.Matrix | None],
                        tool: tuple[sp.Matrix, sp.Matrix]) -> sp.Matrix:
     """J with each arm p_e - o_i in joint i's own axes, accumulated from the tip.
 
@@ -336,6 +337,28 @@ def _jacobian_from_tip(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tu
     return sp.Matrix.hstack(*cols)
 
 
+def jacobian_from_tip(kin: Kinematics) -> tuple[Program, tuple[Mat, Mat]]:
+    """J with the arms from the tip (_jacobian_from_tip), in the base's axes and in link frame 1's,
+    and the assignments they add after the kinematics' program.
+
+    Built on demand (the emitted functions choose among J's forms; the symbolic derivations do
+    not need them), in a program of its own (names t<k>) so that the dynamics' bindings keep
+    their names: SymPy orders a sum's terms by them, and the order decides what CasADi's cse
+    finds in the dynamics."""
+    chain, n = kin.chain, kin.n
+    pf = _ParamFactory(kin.parameters.symbolic)
+    pf.values.update(dict(kin.parameters.values))
+    tool = fixed_transform(chain.tool, pf)
+    tb = ProgramBuilder(kin.program, prefix="t")
+    base = _jacobian_from_tip(chain, pf, tb, kin.q, list(kin.frames),
+                              [sp.Matrix(Si)[:3, 0] for Si in kin.S], [None] * n, tool)
+    J_local = sp.Matrix(kin.J_local)
+    local = _jacobian_from_tip(chain, pf, tb, kin.q, list(kin.frames[:1] + kin.frames_local),
+                               [J_local[3:, i] for i in range(n)],
+                               [None] + [sp.Matrix(kin.local.R0)] * (n - 1), tool)
+    return Program(tb.freeze().assignments[len(kin.program.assignments):]), (Mat(base), Mat(local))
+
+
 @dataclass(frozen=True)
 class Coordinates:
     """Link poses, motion vectors and velocities in the axes of a frame at pose (R0, p0) in the
@@ -364,8 +387,8 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
     trig: list[tuple[sp.Expr, sp.Expr]] = []
     shifted: dict[int, tuple[sp.Expr, sp.Expr]] = {}
     legs: list[tuple[sp.Matrix, sp.Matrix]] = []
-    frames: list[tuple[sp.Matrix, sp.Matrix, tuple[sp.Expr, sp.Expr]]] = []
-    frames_local: list[tuple[sp.Matrix, sp.Matrix, tuple[sp.Expr, sp.Expr]]] = []
+    frames: list[JointFrame] = []
+    frames_local: list[JointFrame] = []
     Rs, ps, axes, points, S = _link_frames(chain, pf, b, q, trig, shifted, 0, sp.eye(3),
                                            sp.zeros(3, 1), legs, frames)
     R_prev, p_prev = sp.Matrix(Rs[-1]), sp.Matrix(ps[-1])
@@ -395,24 +418,12 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
         dcols.append(sp.Matrix.vstack(b.let_matrix(dv0 + cross(dw, p_e) + cross(w, pdot_e)), dw))
     fk = sp.Matrix.vstack(sp.Matrix.hstack(R_e, p_e), sp.Matrix([[0, 0, 0, 1]]))
     J_local, Jdot_local, fk_local = _kinematics_via_link1(chain, local, (Rt, pt), b)
-    program = b.freeze()
-    # the arms from the tip in a program of their own (names t<k>), after the kinematics, so
-    # that the dynamics' bindings keep their names (SymPy orders a sum's terms by them, and the
-    # order decides what CasADi's cse finds in the dynamics)
-    tb = ProgramBuilder(program, prefix="t")
-    J_tip = _jacobian_from_tip(chain, pf, tb, q, frames, [sp.Matrix(Si)[:3, 0] for Si in S], [None] * n,
-                               (Rt, pt))
-    R0 = sp.Matrix(local.R0)
-    J_tip_local = _jacobian_from_tip(
-        chain, pf, tb, q, frames[:1] + frames_local, [sp.Matrix(J_local[3:, i]) for i in range(n)],
-        [None] + [R0] * (n - 1), (Rt, pt))
-    tip_program = Program(tb.freeze().assignments[len(program.assignments):])
     params = Parameters(symbolic, tuple(pf.values.items()))
-    return Kinematics(chain, params, q, qd, program, tuple(Rs), tuple(ps), tuple(axes),
+    return Kinematics(chain, params, q, qd, b.freeze(), tuple(Rs), tuple(ps), tuple(axes),
                       tuple(points), tuple(S), tuple(V), tuple(Sdot), Mat(fk), Mat(Jm),
                       Mat(sp.Matrix.hstack(*dcols)), tuple(trig), local, Mat(J_local),
                       tuple(sorted(shifted.items())), Mat(Jdot_local), Mat(fk_local),
-                      (Mat(J_tip), Mat(J_tip_local)), tip_program)
+                      tuple(frames), tuple(frames_local))
 
 
 # ---------------------------------------------------------------------------------------------

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from . import c_api, escape, manifest as manifest_mod, render, toolchain
-from .casadi_functions import FunctionSpec, count_operations
+from .casadi_functions import FunctionSpec
 from .description import Chain
 from .manifest import FunctionEntry, Manifest
 
@@ -76,24 +76,32 @@ def _null_guard(function: str, reads: list[tuple[int, int]]) -> str:
             "  }\n")
 
 
-def _hoist_input_checks(source: str) -> str:
-    """``source`` with each function's per-element input null tests replaced by one at entry."""
+def _each_function(source: str, rewrite: Callable[[str, str], str]) -> str:
+    """``source`` with the body of each CasADi function (casadi_f<k>) replaced by
+    ``rewrite(name, body)``."""
     pieces, last = [], 0
     for start in _FUNCTION_START.finditer(source):
         end = source.index("\n}\n", start.end())
-        body = source[start.end():end]
-        reads = [(int(m.group(1)), int(m.group(2))) for m in _INPUT_READ.finditer(body)]
-        # only functions that use arg for nothing else: the entry test hands a function an array
-        # of just the inputs it reads (no slots past them, which MX code uses as scratch)
-        if not reads or len(_ARG.findall(body)) != 2 * len(reads):
-            continue
-        body = _INPUT_READ.sub(lambda m: f"arg[{m.group(1)}][{m.group(2)}]", body)
-        lines = body.split("\n")
-        at = next(i for i, line in enumerate(lines) if not line.startswith("  casadi_real "))
-        body = "\n".join(lines[:at] + [_null_guard(start.group(1), reads).rstrip("\n")] + lines[at:])
-        pieces += [source[last:start.end()], body]
+        pieces += [source[last:start.end()], rewrite(start.group(1), source[start.end():end])]
         last = end
     return "".join(pieces) + source[last:]
+
+
+def _hoist_body(function: str, body: str) -> str:
+    reads = [(int(m.group(1)), int(m.group(2))) for m in _INPUT_READ.finditer(body)]
+    # only functions that use arg for nothing else: the entry test hands a function an array
+    # of just the inputs it reads (no slots past them, which MX code uses as scratch)
+    if not reads or len(_ARG.findall(body)) != 2 * len(reads):
+        return body
+    body = _INPUT_READ.sub(lambda m: f"arg[{m.group(1)}][{m.group(2)}]", body)
+    lines = body.split("\n")
+    at = next(i for i, line in enumerate(lines) if not line.startswith("  casadi_real "))
+    return "\n".join(lines[:at] + [_null_guard(function, reads).rstrip("\n")] + lines[at:])
+
+
+def _hoist_input_checks(source: str) -> str:
+    """``source`` with each function's per-element input null tests replaced by one at entry."""
+    return _each_function(source, _hoist_body)
 
 
 _TRIG_CALL = re.compile(r"\b(sin|cos)\(")
@@ -127,7 +135,7 @@ _SLOT = re.compile(r"robotgen_([cs])@(\d+)@")
 _GUARD_END = re.compile(r"^    return casadi_f\d+\(given, res, iw, w, mem\);$")
 
 
-def _batch_trig_body(body: str) -> str:
+def _batch_trig_body(function: str, body: str) -> str:
     lines = body.split("\n")
     guard = next((i for i, line in enumerate(lines) if _GUARD_END.match(line)), None)
     if guard is None or lines[guard + 1] != "  }":
@@ -178,12 +186,7 @@ def _batch_trig(source: str) -> str:
     one robotgen_sincos call per function."""
     if "ROBOTGEN_SINCOS" not in source:
         return source
-    pieces, last = [], 0
-    for start in _FUNCTION_START.finditer(source):
-        end = source.index("\n}\n", start.end())
-        pieces += [source[last:start.end()], _batch_trig_body(source[start.end():end])]
-        last = end
-    return "".join(pieces) + source[last:]
+    return _each_function(source, _batch_trig_body)
 
 
 @functools.lru_cache(maxsize=1)
@@ -209,7 +212,7 @@ def write_c(robot: str, specs: dict[str, FunctionSpec], folder: Path, banner: st
             text = path.read_text()
             if file.endswith(".c"):
                 text = _inline_trig(_hoist_input_checks(text))
-                if count_operations(spec.function) <= _BATCH_MAX_OPS:
+                if spec.operations <= _BATCH_MAX_OPS:
                     text = _batch_trig(text)
             path.write_text(comment + text)
         sources.append(f"{stem}.c")

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import generator
-from generator.casadi_functions import bias_of, core_expressions
+from generator.casadi_functions import bias_of, core_expressions, jacobian_forms
 from generator.derive import derive
 
 pin = pytest.importorskip("pinocchio")
@@ -82,8 +82,9 @@ def test_every_form_matches_pinocchio(forms):
         env[dyn.qdd[i]] = core.symbols["qdd"][i]
     mat = translate_program(dyn, env)
     kin = dyn.kinematics
-    exprs = {"J": mat(kin.J), "J_local": mat(kin.J_local), "J_tip": mat(kin.J_tip[0]),
-             "J_tip_local": mat(kin.J_tip[1]), "Jdot": mat(kin.Jdot), "fk": mat(kin.fk),
+    _, _, J_tip, J_tip_local = jacobian_forms(kin, env, mat)
+    exprs = {"J": mat(kin.J), "J_local": mat(kin.J_local), "J_tip": J_tip,
+             "J_tip_local": J_tip_local, "Jdot": mat(kin.Jdot), "fk": mat(kin.fk),
              "Jdot_local": mat(kin.Jdot_local), "fk_local": mat(kin.fk_local),
              "M": mat(dyn.M), "M_shared": mat(dyn.M_shared), "C": mat(dyn.C), "G": mat(dyn.G),
              "G_shared": mat(dyn.G_shared), "bias": bias_of(mat(dyn.rigid_tau), core.symbols["qdd"])}
@@ -122,8 +123,7 @@ def test_jacobian_forms_on_dh_arms(robot):
     env.update({s: ca.SX.sym("x") for s in (*kin.qd, *dyn.qdd, *dyn.rhs)})
     from generator.casadi_functions import translate_program
     mat = translate_program(dyn, env)
-    forms = [kin.J, kin.J_local, *kin.J_tip]
-    f = ca.Function("forms", [q_], [mat(m) for m in forms])
+    f = ca.Function("forms", [q_], jacobian_forms(kin, env, mat))
     rng = np.random.default_rng(8)
     for _ in range(10):
         q = rng.uniform(-1, 1, kin.n)

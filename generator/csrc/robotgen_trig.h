@@ -46,6 +46,27 @@
 #define ROBOTGEN_UNUSED
 #endif
 
+/* The reduction: 2/pi, the shifter that rounds to an integer, pi/2 in three parts; beyond
+ * ROBOTGEN_FAR libm takes over. fdlibm's S1..S6 (k_sin.c) and C1..C6 (k_cos.c). */
+#define ROBOTGEN_INV_PIO2 6.36619772367581382433e-01
+#define ROBOTGEN_SHIFTER 6755399441055744.0
+#define ROBOTGEN_P1 1.57079632673412561417e+00
+#define ROBOTGEN_P2 6.07710050630396597660e-11
+#define ROBOTGEN_P3 2.02226624879595063154e-21
+#define ROBOTGEN_FAR 8.0e5
+#define ROBOTGEN_S1 -1.66666666666666324348e-01
+#define ROBOTGEN_S2 8.33333333332248946124e-03
+#define ROBOTGEN_S3 -1.98412698298579493134e-04
+#define ROBOTGEN_S4 2.75573137070700676789e-06
+#define ROBOTGEN_S5 -2.50507602534068634195e-08
+#define ROBOTGEN_S6 1.58969099521155010221e-10
+#define ROBOTGEN_C1 4.16666666666666019037e-02
+#define ROBOTGEN_C2 -1.38888888888741095749e-03
+#define ROBOTGEN_C3 2.48015872894767294178e-05
+#define ROBOTGEN_C4 -2.75573143513906633035e-07
+#define ROBOTGEN_C5 2.08757232129817482790e-09
+#define ROBOTGEN_C6 -1.13596475577881948265e-11
+
 /* The sine (lane 0) and cosine (lane 1) polynomials in z = r^2, evaluated together: one vector
  * of two doubles where the compiler has them (GCC and Clang compiling C), else (C++, other
  * compilers, or ROBOTGEN_TRIG_SCALAR defined) one after the other. */
@@ -66,22 +87,16 @@ static inline robotgen_pair robotgen_fma_pair(robotgen_pair z, robotgen_pair a, 
 #endif
 
 ROBOTGEN_UNUSED static inline double robotgen_trig(double x, int shift) {
-  const double INV_PIO2 = 6.36619772367581382433e-01, SHIFTER = 6755399441055744.0,
-               P1 = 1.57079632673412561417e+00, P2 = 6.07710050630396597660e-11,
-               P3 = 2.02226624879595063154e-21;
-  /* fdlibm's S1..S6 (k_sin.c) and C1..C6 (k_cos.c), lane by lane */
-  const robotgen_pair K1 = ROBOTGEN_PAIR(-1.66666666666666324348e-01, 4.16666666666666019037e-02),
-                      K2 = ROBOTGEN_PAIR(8.33333333332248946124e-03, -1.38888888888741095749e-03),
-                      K3 = ROBOTGEN_PAIR(-1.98412698298579493134e-04, 2.48015872894767294178e-05),
-                      K4 = ROBOTGEN_PAIR(2.75573137070700676789e-06, -2.75573143513906633035e-07),
-                      K5 = ROBOTGEN_PAIR(-2.50507602534068634195e-08, 2.08757232129817482790e-09),
-                      K6 = ROBOTGEN_PAIR(1.58969099521155010221e-10, -1.13596475577881948265e-11);
+  /* the sine's and the cosine's coefficients, lane by lane */
+  const robotgen_pair K1 = ROBOTGEN_PAIR(ROBOTGEN_S1, ROBOTGEN_C1), K2 = ROBOTGEN_PAIR(ROBOTGEN_S2, ROBOTGEN_C2),
+                      K3 = ROBOTGEN_PAIR(ROBOTGEN_S3, ROBOTGEN_C3), K4 = ROBOTGEN_PAIR(ROBOTGEN_S4, ROBOTGEN_C4),
+                      K5 = ROBOTGEN_PAIR(ROBOTGEN_S5, ROBOTGEN_C5), K6 = ROBOTGEN_PAIR(ROBOTGEN_S6, ROBOTGEN_C6);
   double k, r, z, s, c, hz, v, out;
   robotgen_pair zz, p;
   int64_t q;
   uint64_t sb, cb, pick, sign;
-  k = (x * INV_PIO2 + SHIFTER) - SHIFTER;   /* round to nearest, without a libm call */
-  r = ((x - k * P1) - k * P2) - k * P3;
+  k = (x * ROBOTGEN_INV_PIO2 + ROBOTGEN_SHIFTER) - ROBOTGEN_SHIFTER;   /* round to nearest */
+  r = ((x - k * ROBOTGEN_P1) - k * ROBOTGEN_P2) - k * ROBOTGEN_P3;
   z = r * r;
   zz = ROBOTGEN_SPLAT(z);
 #if (defined(__GNUC__) || defined(__clang__)) && !defined(__cplusplus) && !defined(ROBOTGEN_TRIG_SCALAR)
@@ -94,7 +109,7 @@ ROBOTGEN_UNUSED static inline double robotgen_trig(double x, int shift) {
   hz = 0.5 * z;
   v = 1.0 - hz;
   c = v + (((1.0 - v) - hz) + z * z * ROBOTGEN_LANE(p, 1));
-  q = (int64_t)(fabs(x) < 8.0e5 ? k : 0.0) + shift;    /* in range for the conversion */
+  q = (int64_t)(fabs(x) < ROBOTGEN_FAR ? k : 0.0) + shift;    /* in range for the conversion */
   pick = (uint64_t)0 - (uint64_t)(q & 1);
   sign = (uint64_t)(q & 2) << 62;
   memcpy(&sb, &s, sizeof sb);
@@ -106,12 +121,12 @@ ROBOTGEN_UNUSED static inline double robotgen_trig(double x, int shift) {
 
 ROBOTGEN_UNUSED static inline double robotgen_sin(double x) {
   double y = robotgen_trig(x, 0);
-  return fabs(x) < 8.0e5 ? y : sin(x);
+  return fabs(x) < ROBOTGEN_FAR ? y : sin(x);
 }
 
 ROBOTGEN_UNUSED static inline double robotgen_cos(double x) {
   double y = robotgen_trig(x, 1);
-  return fabs(x) < 8.0e5 ? y : cos(x);
+  return fabs(x) < ROBOTGEN_FAR ? y : cos(x);
 }
 
 /* robotgen_sincos(x, n, c, s): c[i] = cos x[i] and s[i] = sin x[i] for i < n, the same
@@ -135,7 +150,7 @@ __attribute__((noinline, cold)) static void robotgen_sincos_far(double x0, doubl
   int i;
   x[0] = x0; x[1] = x1; x[2] = x2; x[3] = x3;   /* lanes, not the vector: no ABI change without AVX */
   for (i = 0; i < n; ++i)
-    if (!(fabs(x[i]) < 8.0e5)) {
+    if (!(fabs(x[i]) < ROBOTGEN_FAR)) {
       s[i] = sin(x[i]);
       c[i] = cos(x[i]);
     }
@@ -143,21 +158,16 @@ __attribute__((noinline, cold)) static void robotgen_sincos_far(double x0, doubl
 
 /* the first n (at most 4) lanes of X's cosines and sines into c and s */
 __attribute__((always_inline)) static inline void robotgen_sincos4(robotgen_quad X, int n, double *c, double *s) {
-  const double INV_PIO2 = 6.36619772367581382433e-01, SHIFTER = 6755399441055744.0,
-               P1 = 1.57079632673412561417e+00, P2 = 6.07710050630396597660e-11,
-               P3 = 2.02226624879595063154e-21;
   robotgen_quad t, k, r, z, ps, pc, S, C, hz, v, ax;
   robotgen_quad_bits q, pick, sb, cb, one = {1, 1, 1, 1}, two = {2, 2, 2, 2};
   robotgen_quad_mask near;
   int i;
-  t = X * INV_PIO2 + SHIFTER;
-  k = t - SHIFTER;
-  r = ((X - k * P1) - k * P2) - k * P3;
+  t = X * ROBOTGEN_INV_PIO2 + ROBOTGEN_SHIFTER;
+  k = t - ROBOTGEN_SHIFTER;
+  r = ((X - k * ROBOTGEN_P1) - k * ROBOTGEN_P2) - k * ROBOTGEN_P3;
   z = r * r;
-  ps = -1.66666666666666324348e-01 + z * (8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04
-       + z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10))));
-  pc = 4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * (2.48015872894767294178e-05
-       + z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11))));
+  ps = ROBOTGEN_S1 + z * (ROBOTGEN_S2 + z * (ROBOTGEN_S3 + z * (ROBOTGEN_S4 + z * (ROBOTGEN_S5 + z * ROBOTGEN_S6))));
+  pc = ROBOTGEN_C1 + z * (ROBOTGEN_C2 + z * (ROBOTGEN_C3 + z * (ROBOTGEN_C4 + z * (ROBOTGEN_C5 + z * ROBOTGEN_C6))));
   S = r + z * r * ps;
   hz = 0.5 * z;
   v = 1.0 - hz;
@@ -179,7 +189,7 @@ __attribute__((always_inline)) static inline void robotgen_sincos4(robotgen_quad
   memcpy(&q, &X, sizeof q);
   q &= 0x7fffffffffffffffULL;                 /* |x| */
   memcpy(&ax, &q, sizeof ax);
-  near = ax < 8.0e5;                          /* all ones where the reduction holds */
+  near = ax < ROBOTGEN_FAR;                   /* all ones where the reduction holds */
   if (__builtin_expect(!(near[0] & near[1] & near[2] & near[3]), 0)) robotgen_sincos_far(X[0], X[1], X[2], X[3], n, c, s);
 }
 
