@@ -48,6 +48,9 @@ void evaluate_batch(const double* x, double* s, double* c, long n) {
 VARIANTS = {
     "vector": [],                                   # GCC/Clang compiling C: the two-lane path
     "scalar": ["-DROBOTGEN_TRIG_SCALAR"],           # what other compilers and C++ get
+    # the four-lane vectors on pairs of SSE registers, without fused multiply-adds, and their
+    # lane-by-lane test for far angles (AVX takes one movmsk)
+    "vector without AVX": ["-O2", "-fno-math-errno", "-mno-avx"],
     "libm requested": ["-DROBOTGEN_TRIG_LIBM"],     # bench/emitted.py's baseline
     # flags that would break the reduction (plain -O2 with them: without fused multiply-adds
     # gcc folds the rounding shifter away): the header must fall back to libm
@@ -98,8 +101,8 @@ def both(trig):
 def test_inlined_with_our_flags_and_libm_with_the_unsafe_ones(trig):
     """The inlined path must be the one our builds get (a guard that turned it off would pass
     every accuracy test with libm's own results), and libm's under the flags that break it."""
-    assert trig.inlined == (trig.variant in ("vector", "scalar"))
-    assert trig.lanes == {"vector": 4, "scalar": 1}.get(trig.variant, 0)
+    assert trig.inlined == (trig.variant in ("vector", "scalar", "vector without AVX"))
+    assert trig.lanes == {"vector": 4, "scalar": 1, "vector without AVX": 4}.get(trig.variant, 0)
 
 
 def _ulps(got: np.ndarray, want: np.ndarray) -> float:

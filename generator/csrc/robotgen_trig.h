@@ -12,7 +12,9 @@
  * How: x = k pi/2 + r with |r| <= pi/4, k rounded to nearest (Cody and Waite: pi/2 in three
  * parts, the first two of at most 33 significant bits, so that k times each is exact for
  * |k| < 2^20); sin r and cos r by the minimax polynomials of fdlibm's k_sin.c and k_cos.c
- * (Sun Microsystems, 1993; their published coefficients); the quadrant k mod 4 picks and signs
+ * (Sun Microsystems, 1993; their published coefficients, evaluated by Estrin's scheme, whose
+ * three levels of dependent multiply-adds shorten the latency of Horner's five; as accurate on
+ * tests/test_trig.py's measures); the quadrant k mod 4 picks and signs
  * the result without a branch. Beyond |x| = 8e5 (or for infinities and NaN) libm's sin and cos
  * take over. Within 2 ulp of glibc's results (tests/test_trig.py measures it); one difference:
  * sin(-0) is +0 (keeping the sign needs a select per sine, which slowed panda's J).
@@ -91,24 +93,27 @@ ROBOTGEN_UNUSED static inline double robotgen_trig(double x, int shift) {
   const robotgen_pair K1 = ROBOTGEN_PAIR(ROBOTGEN_S1, ROBOTGEN_C1), K2 = ROBOTGEN_PAIR(ROBOTGEN_S2, ROBOTGEN_C2),
                       K3 = ROBOTGEN_PAIR(ROBOTGEN_S3, ROBOTGEN_C3), K4 = ROBOTGEN_PAIR(ROBOTGEN_S4, ROBOTGEN_C4),
                       K5 = ROBOTGEN_PAIR(ROBOTGEN_S5, ROBOTGEN_C5), K6 = ROBOTGEN_PAIR(ROBOTGEN_S6, ROBOTGEN_C6);
-  double k, r, z, s, c, hz, v, out;
-  robotgen_pair zz, p;
+  double k, r, z, z2, s, c, hz, v, out;
+  robotgen_pair zz, zz2, p;
   int64_t q;
   uint64_t sb, cb, pick, sign;
   k = (x * ROBOTGEN_INV_PIO2 + ROBOTGEN_SHIFTER) - ROBOTGEN_SHIFTER;   /* round to nearest */
   r = ((x - k * ROBOTGEN_P1) - k * ROBOTGEN_P2) - k * ROBOTGEN_P3;
   z = r * r;
+  z2 = z * z;
   zz = ROBOTGEN_SPLAT(z);
+  zz2 = ROBOTGEN_SPLAT(z2);
+  /* Estrin's scheme: three levels of dependent multiply-adds where Horner's takes five */
 #if (defined(__GNUC__) || defined(__clang__)) && !defined(__cplusplus) && !defined(ROBOTGEN_TRIG_SCALAR)
-  p = K1 + zz * (K2 + zz * (K3 + zz * (K4 + zz * (K5 + zz * K6))));
+  p = (K1 + zz * K2) + zz2 * ((K3 + zz * K4) + zz2 * (K5 + zz * K6));
 #else
-  p = robotgen_fma_pair(zz, K1, robotgen_fma_pair(zz, K2, robotgen_fma_pair(zz, K3,
-      robotgen_fma_pair(zz, K4, robotgen_fma_pair(zz, K5, K6)))));
+  p = robotgen_fma_pair(zz2, robotgen_fma_pair(zz, K1, K2),
+                        robotgen_fma_pair(zz2, robotgen_fma_pair(zz, K3, K4), robotgen_fma_pair(zz, K5, K6)));
 #endif
   s = r + z * r * ROBOTGEN_LANE(p, 0);
   hz = 0.5 * z;
   v = 1.0 - hz;
-  c = v + (((1.0 - v) - hz) + z * z * ROBOTGEN_LANE(p, 1));
+  c = v + (((1.0 - v) - hz) + z2 * ROBOTGEN_LANE(p, 1));
   q = (int64_t)(fabs(x) < ROBOTGEN_FAR ? k : 0.0) + shift;    /* in range for the conversion */
   pick = (uint64_t)0 - (uint64_t)(q & 1);
   sign = (uint64_t)(q & 2) << 62;
@@ -144,11 +149,8 @@ typedef uint64_t robotgen_quad_bits __attribute__((vector_size(32)));
 typedef int64_t robotgen_quad_mask __attribute__((vector_size(32)));
 
 /* libm's results for the angles beyond |x| = 8e5 (and infinities and NaN): out of line */
-__attribute__((noinline, cold)) static void robotgen_sincos_far(double x0, double x1, double x2, double x3, int n,
-                                                              double *c, double *s) {
-  double x[4];
+__attribute__((noinline, cold)) static void robotgen_sincos_far(const double *x, int n, double *c, double *s) {
   int i;
-  x[0] = x0; x[1] = x1; x[2] = x2; x[3] = x3;   /* lanes, not the vector: no ABI change without AVX */
   for (i = 0; i < n; ++i)
     if (!(fabs(x[i]) < ROBOTGEN_FAR)) {
       s[i] = sin(x[i]);
@@ -156,9 +158,12 @@ __attribute__((noinline, cold)) static void robotgen_sincos_far(double x0, doubl
     }
 }
 
-/* the first n (at most 4) lanes of X's cosines and sines into c and s */
-__attribute__((always_inline)) static inline void robotgen_sincos4(robotgen_quad X, int n, double *c, double *s) {
-  robotgen_quad t, k, r, z, ps, pc, S, C, hz, v, ax;
+/* the cosines and sines of the first n (at most 4) lanes of X, which holds x[0], ..., x[n - 1]
+ * (zeros beyond), into c and s. The far path reads x, not X: no vector lives across its call,
+ * which would make the caller spill it to a 32-byte aligned slot of its frame. */
+__attribute__((always_inline)) static inline void robotgen_sincos4(const double *x, robotgen_quad X, int n, double *c,
+                                                                   double *s) {
+  robotgen_quad t, k, r, z, z2, ps, pc, S, C, hz, v, ax;
   robotgen_quad_bits q, pick, sb, cb, one = {1, 1, 1, 1}, two = {2, 2, 2, 2};
   robotgen_quad_mask near;
   int i;
@@ -166,12 +171,13 @@ __attribute__((always_inline)) static inline void robotgen_sincos4(robotgen_quad
   k = t - ROBOTGEN_SHIFTER;
   r = ((X - k * ROBOTGEN_P1) - k * ROBOTGEN_P2) - k * ROBOTGEN_P3;
   z = r * r;
-  ps = ROBOTGEN_S1 + z * (ROBOTGEN_S2 + z * (ROBOTGEN_S3 + z * (ROBOTGEN_S4 + z * (ROBOTGEN_S5 + z * ROBOTGEN_S6))));
-  pc = ROBOTGEN_C1 + z * (ROBOTGEN_C2 + z * (ROBOTGEN_C3 + z * (ROBOTGEN_C4 + z * (ROBOTGEN_C5 + z * ROBOTGEN_C6))));
+  z2 = z * z;
+  ps = (ROBOTGEN_S1 + z * ROBOTGEN_S2) + z2 * ((ROBOTGEN_S3 + z * ROBOTGEN_S4) + z2 * (ROBOTGEN_S5 + z * ROBOTGEN_S6));
+  pc = (ROBOTGEN_C1 + z * ROBOTGEN_C2) + z2 * ((ROBOTGEN_C3 + z * ROBOTGEN_C4) + z2 * (ROBOTGEN_C5 + z * ROBOTGEN_C6));
   S = r + z * r * ps;
   hz = 0.5 * z;
   v = 1.0 - hz;
-  C = v + (((1.0 - v) - hz) + z * z * pc);
+  C = v + (((1.0 - v) - hz) + z2 * pc);
   memcpy(&q, &t, sizeof q);
   memcpy(&sb, &S, sizeof sb);
   memcpy(&cb, &C, sizeof cb);
@@ -190,16 +196,21 @@ __attribute__((always_inline)) static inline void robotgen_sincos4(robotgen_quad
   q &= 0x7fffffffffffffffULL;                 /* |x| */
   memcpy(&ax, &q, sizeof ax);
   near = ax < ROBOTGEN_FAR;                   /* all ones where the reduction holds */
-  if (__builtin_expect(!(near[0] & near[1] & near[2] & near[3]), 0)) robotgen_sincos_far(X[0], X[1], X[2], X[3], n, c, s);
+#if defined(__AVX__)
+  /* one vmovmskpd; the lanes' reads would take about ten instructions */
+  if (__builtin_expect(__builtin_ia32_movmskpd256((robotgen_quad)near) != 15, 0)) robotgen_sincos_far(x, n, c, s);
+#else
+  if (__builtin_expect(!(near[0] & near[1] & near[2] & near[3]), 0)) robotgen_sincos_far(x, n, c, s);
+#endif
 }
 
 __attribute__((always_inline)) static inline void robotgen_sincos(const double *x, int n, double *c, double *s) {
   int i;
   for (i = 0; i + 4 <= n; i += 4)
-    robotgen_sincos4((robotgen_quad){x[i], x[i + 1], x[i + 2], x[i + 3]}, 4, c + i, s + i);
-  if (n - i == 3) robotgen_sincos4((robotgen_quad){x[i], x[i + 1], x[i + 2], 0.0}, 3, c + i, s + i);
-  if (n - i == 2) robotgen_sincos4((robotgen_quad){x[i], x[i + 1], 0.0, 0.0}, 2, c + i, s + i);
-  if (n - i == 1) robotgen_sincos4((robotgen_quad){x[i], 0.0, 0.0, 0.0}, 1, c + i, s + i);
+    robotgen_sincos4(x + i, (robotgen_quad){x[i], x[i + 1], x[i + 2], x[i + 3]}, 4, c + i, s + i);
+  if (n - i == 3) robotgen_sincos4(x + i, (robotgen_quad){x[i], x[i + 1], x[i + 2], 0.0}, 3, c + i, s + i);
+  if (n - i == 2) robotgen_sincos4(x + i, (robotgen_quad){x[i], x[i + 1], 0.0, 0.0}, 2, c + i, s + i);
+  if (n - i == 1) robotgen_sincos4(x + i, (robotgen_quad){x[i], 0.0, 0.0, 0.0}, 1, c + i, s + i);
 }
 #else
 #define ROBOTGEN_TRIG_BATCH 1
