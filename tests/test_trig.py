@@ -46,7 +46,7 @@ void evaluate_batch(const double* x, double* s, double* c, long n) {
 
 
 VARIANTS = {
-    "vector": [],                                   # GCC/Clang compiling C: the two-lane path
+    "vector": [],                                   # GCC/Clang compiling C: the vector paths
     "scalar": ["-DROBOTGEN_TRIG_SCALAR"],           # what other compilers and C++ get
     # the four-lane vectors on pairs of SSE registers, without fused multiply-adds, and their
     # lane-by-lane test for far angles (AVX takes one movmsk)
@@ -113,7 +113,11 @@ def _libm(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.array([math.sin(v) for v in x]), np.array([math.cos(v) for v in x])
 
 
-@pytest.mark.parametrize("scale", [1e-9, 0.78, 3.2, 40.0, 1e4, 7.9e5])
+# where libm takes over (ROBOTGEN_FAR in the header)
+FAR = 1.0e5
+
+
+@pytest.mark.parametrize("scale", [1e-9, 0.78, 3.2, 40.0, 1e4, 0.99 * FAR, 7.9e5])
 def test_random_angles_within_2_ulp(trig, scale: float):
     x = np.random.default_rng(int(scale * 10) + 1).uniform(-scale, scale, 20000)
     want_s, want_c = _libm(x)
@@ -123,11 +127,23 @@ def test_random_angles_within_2_ulp(trig, scale: float):
         assert _ulps(c, want_c) <= 2.0
 
 
+def _nearest_to_multiples_of_half_pi(kmax: int) -> np.ndarray:
+    """The doubles nearest to k pi/2 for |k| <= kmax: k pi/2 in x87 long double (pi/2 to 64
+    bits: the product's error, under 1e-14 for these k, is far below a double's spacing there),
+    rounded to double. Where the reduced angle is tiny, the reduction's own error shows."""
+    half_pi = np.longdouble("1.57079632679489661923132169163975144")
+    if np.finfo(np.longdouble).nmant < 63:
+        pytest.skip("long double is no wider than double here")
+    k = np.arange(-kmax, kmax + 1).astype(np.longdouble)
+    return (k * half_pi).astype(float)
+
+
 def test_nearest_to_multiples_of_half_pi(trig):
-    k = np.arange(-20000, 20001, dtype=float)
-    centre = k * (math.pi / 2)
-    x = np.concatenate([centre] + [np.nextafter(centre, np.inf * side) for side in (-1, 1)]
-                       + [centre * (1 + 3e-16), centre * (1 - 3e-16)])
+    """Every k up to the far bound, with each nearest double's two neighbours on each side."""
+    centre = _nearest_to_multiples_of_half_pi(int(FAR / (math.pi / 2)))
+    centre = centre[np.abs(centre) < FAR]
+    below, above = np.nextafter(centre, -np.inf), np.nextafter(centre, np.inf)
+    x = np.concatenate([centre, below, above, np.nextafter(below, -np.inf), np.nextafter(above, np.inf)])
     want_s, want_c = _libm(x)
     for f in both(trig):
         s, c = f(x)
@@ -138,17 +154,17 @@ def test_nearest_to_multiples_of_half_pi(trig):
 @pytest.mark.parametrize("f", ["single", "batch"])
 def test_fallback_is_libm_and_special_values(trig, f: str):
     f = trig if f == "single" else trig.batch
-    x = np.array([8.0e5, -8.0e5, 1e6, -3.5e12, 1e300, np.inf, -np.inf, np.nan])
+    x = np.array([FAR, -FAR, 1e6, -3.5e12, 1e300, np.inf, -np.inf, np.nan])
     s, c = f(x)
     want_s, want_c = _libm(x[:5])
     np.testing.assert_array_equal(s[:5], want_s)
     np.testing.assert_array_equal(c[:5], want_c)
     assert np.isnan(s[5:]).all() and np.isnan(c[5:]).all()
     # in the batch, an angle beyond the reduction among near ones: each lane gets its own
-    x = np.array([0.5, 1e6, -2.0, 3.0, 1e300, 0.25, np.nan, -1e7, 0.1])
+    x = np.array([0.5, 1e6, -2.0, 3.0, 1e300, 0.25, np.nan, -1e7, 0.1, 0.999 * FAR, -FAR])
     s, c = f(x)
     want_s, want_c = _libm(np.nan_to_num(x))
-    far = np.abs(x) >= 8e5
+    far = np.abs(x) >= FAR
     np.testing.assert_array_equal(s[far], want_s[far])
     np.testing.assert_array_equal(c[far], want_c[far])
     assert _ulps(s[~far & ~np.isnan(x)], want_s[~far & ~np.isnan(x)]) <= 2.0

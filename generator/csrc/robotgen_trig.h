@@ -15,7 +15,7 @@
  * (Sun Microsystems, 1993; their published coefficients, evaluated by Estrin's scheme, whose
  * three levels of dependent multiply-adds shorten the latency of Horner's five; as accurate on
  * tests/test_trig.py's measures); the quadrant k mod 4 picks and signs
- * the result without a branch. Beyond |x| = 8e5 (or for infinities and NaN) libm's sin and cos
+ * the result without a branch. Beyond |x| = 1e5 (or for infinities and NaN) libm's sin and cos
  * take over. Within 2 ulp of glibc's results (tests/test_trig.py measures it); one difference:
  * sin(-0) is +0 (keeping the sign needs a select per sine, which slowed panda's J).
  *
@@ -55,7 +55,11 @@
 #define ROBOTGEN_P1 1.57079632673412561417e+00
 #define ROBOTGEN_P2 6.07710050630396597660e-11
 #define ROBOTGEN_P3 2.02226624879595063154e-21
-#define ROBOTGEN_FAR 8.0e5
+/* Not 8e5, where k times pi/2's three parts is still exact: near multiples of pi/2 the reduced
+ * angle is tiny and the third part's own rounding error, times k, shows in it. Below 1e5
+ * (|k| < 63,662) the doubles nearest to k pi/2 and their neighbours stay within 2 ulp of glibc
+ * (tests/test_trig.py); at k = 409,102 one sine was 3 ulp off (with fused multiply-adds). */
+#define ROBOTGEN_FAR 1.0e5
 #define ROBOTGEN_S1 -1.66666666666666324348e-01
 #define ROBOTGEN_S2 8.33333333332248946124e-03
 #define ROBOTGEN_S3 -1.98412698298579493134e-04
@@ -141,14 +145,15 @@ ROBOTGEN_UNUSED static inline double robotgen_cos(double x) {
  * once at the entry of a function for the angles that are its inputs, so that the functions'
  * sines and cosines of the joint angles cost a quarter of the instructions of one angle at a
  * time. The quadrant k mod 4 is read from the low bits of x 2/pi + SHIFTER (whose last bits hold
- * k), so no conversion to an integer is needed. */
+ * k), so no conversion to an integer is needed. c and s must not overlap x (the far path reads x
+ * after the results are stored). */
 #if (defined(__GNUC__) || defined(__clang__)) && !defined(__cplusplus) && !defined(ROBOTGEN_TRIG_SCALAR)
 #define ROBOTGEN_TRIG_BATCH 4
 typedef double robotgen_quad __attribute__((vector_size(32)));
 typedef uint64_t robotgen_quad_bits __attribute__((vector_size(32)));
 typedef int64_t robotgen_quad_mask __attribute__((vector_size(32)));
 
-/* libm's results for the angles beyond |x| = 8e5 (and infinities and NaN): out of line */
+/* libm's results for the angles beyond |x| = 1e5 (and infinities and NaN): out of line */
 __attribute__((noinline, cold)) static void robotgen_sincos_far(const double *x, int n, double *c, double *s) {
   int i;
   for (i = 0; i < n; ++i)
