@@ -369,8 +369,10 @@ def parser() -> argparse.ArgumentParser:
                        "(weighted) least squares, then physically consistent standard parameters "
                        "near the description's whose base projection fits them. DATA: a CSV with "
                        "header t,q1..qn,[qd1..qdn,qdd1..qddn,]tau1..taun (or q_<joint>, ...) or an "
-                       "NPZ with t, q, [qd, qdd,] tau; without qd and qdd they come from a "
-                       "Savitzky-Golay filter (window 21, degree 4, uniform sampling). Writes "
+                       "NPZ with t, q, [qd, qdd,] tau; without qd and qdd they come from the periodic "
+                       "fit of the excitation when the NPZ carries its period and Fourier "
+                       "coefficients a (as excite writes them), else from a Savitzky-Golay filter "
+                       "(window 21, degree 4, uniform sampling). Writes "
                        "report.md, report.json, prediction figures and <robot>_identified.yaml "
                        "(a description that generate accepts) into OUT.")
     d.add_argument("robot", metavar="ROBOT", help="name in robots/ or path to a .yaml/.urdf file")

@@ -14,6 +14,7 @@ most a few seconds. Ticks are medians over 15 runs of 200 states; on a shared ma
 
 from __future__ import annotations
 
+import argparse
 import os
 import platform
 import statistics
@@ -71,8 +72,10 @@ def singular_ticks(robot, q0: np.ndarray) -> float:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = sys.argv[1:] if argv is None else argv
-    name = args[0] if args else "sawyer"
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("robot", nargs="?", default="sawyer", metavar="ROBOT",
+                        help="name in robots/ or description path (default: sawyer)")
+    name = parser.parse_args(argv).robot
     robot = generator.load(name, verbose=False)
     q0 = home_configuration(robot)
     reference = make_reference(robot, make_trajectory("circle", robot, q0), q0, 1000.0)

@@ -12,6 +12,7 @@ C ~10,300 operations.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import platform
@@ -51,7 +52,12 @@ def cpu_model() -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    robots = (argv if argv is not None else sys.argv[1:]) or ["panda", "sawyer", "baxter_left", "puma560", "ur5"]
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("robots", nargs="*", metavar="ROBOT",
+                        default=["panda", "sawyer", "baxter_left", "puma560", "ur5"],
+                        help="names in robots/ or description paths (default: panda sawyer "
+                        "baxter_left puma560 ur5)")
+    robots = parser.parse_args(argv).robots
     print(f"machine: {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     head = (f"{'robot':<12} {'n':>2} {'derive s':>8} {'casadi s':>8} {'emit s':>6} {'compile s':>9} "
             f"{'total s':>7} {'peak MB':>7} {'ops M':>6} {'ops C':>6} {'ops G':>6} {'M+C+G':>6} {'fused':>6} "
