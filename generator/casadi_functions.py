@@ -188,8 +188,10 @@ def quickest_index(inputs: list[ca.SX], candidates: list[ca.SX]) -> int:
     it), and the two weigh about alike in their native times. `python bench/emitted.py
     --sections forms` times the four forms side by side (paired native samples): the sum picks the
     fastest form or one within 1 % of it on panda, ur5, sawyer, baxter_left, xarm7 (as written and
-    with its angles snapped) and 7- and 20-joint chains; the fewest operations alone would take
-    a form 1.32x slower on baxter_left, the shortest path alone one 1.08x slower on xarm7."""
+    with its angles snapped) and the 20-joint chain; the fewest operations alone would take
+    a form 1.32x slower on baxter_left, the shortest path alone one 1.08x slower on xarm7. On the
+    7-joint chain, in later runs (after the sines' batch changed), it takes one 5-6 % slower than
+    the fastest (both 86 cycles long; 140 operations against 149), which neither count predicts."""
     functions = [ca.Function("candidate", inputs, [ca.densify(y)], {"cse": True}) for y in candidates]
     scores = [count_operations(f) + latency.critical_path(f) for f in functions]
     return scores.index(min(scores))

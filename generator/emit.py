@@ -123,10 +123,10 @@ def _inline_trig(source: str) -> str:
 # local arrays that the calls are replaced by. Only functions with _hoist_input_checks' entry
 # test (whose input reads cannot be null past it) are rewritten; a sine or cosine of anything
 # else stays a call. Only in functions of at most _BATCH_MAX_OPS operations: `python
-# bench/emitted.py` (paired native samples, the same C with and without) measured the batch 2-49 %
+# bench/emitted.py` (paired native samples, the same C with and without) measured the batch 5-51 %
 # faster on M, C, G, J, Jdot and the inverse and forward dynamics of panda, ur5, sawyer and the
 # 2-, 7- and 20-joint chains, except the 20-joint chain's C (13,546 operations, most of its time
-# spent spilling to the stack): 9 % slower.
+# spent spilling to the stack): 9-20 % slower.
 _BATCH_MAX_OPS = 4000
 _LOAD = re.compile(r"^  (a\d+)=arg\[(\d+)\]\[(\d+)\];$")
 _ASSIGN = re.compile(r"^  (a\d+)=")

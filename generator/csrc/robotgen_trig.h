@@ -6,8 +6,8 @@
  * from the scheduler. Inlined, the sine and cosine of one angle share their range reduction,
  * their two polynomials are evaluated as one vector of two, and they interleave with the
  * arithmetic around them. `python bench/emitted.py` compares it natively with the same C
- * compiled with -DROBOTGEN_TRIG_LIBM (with the batch below): panda's functions 7-54 % faster;
- * on a 2-joint chain, whose functions take 8-20 ns, the dynamics lose about 1 ns.
+ * compiled with -DROBOTGEN_TRIG_LIBM (with the batch below): panda's functions 7-56 % faster,
+ * a 2-joint chain's (8-20 ns a call) 1-42 %.
  *
  * How: x = k pi/2 + r with |r| <= pi/4, k rounded to nearest (Cody and Waite: pi/2 in three
  * parts, the first two of at most 33 significant bits, so that k times each is exact for
