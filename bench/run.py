@@ -650,7 +650,8 @@ def report(results: list[RobotResult], info: dict[str, str], args: argparse.Name
             g = r.generation
             parts = ", ".join(f"{k} {g[k]:.2f}" for k in ("kinematics", "dynamics", "casadi", "emit", "compile")
                               if k in g)
-            out.append(f"generation end to end, with compilation: {g['total']:.1f} s ({parts} s)")
+            out.append(f"generation in this process (its imports done), with compilation: "
+                       f"{g['total']:.1f} s ({parts} s)")
         out.append("")
     out.append(targets(results))
     return "\n".join(out)
@@ -725,7 +726,7 @@ def targets(results: list[RobotResult]) -> str:
                  if r.peer_ours_c.get(name) and r.peer_c.get(name)]
         check(f"{name} native time vs Pinocchio-CasADi (issue 11), ratio", max(worst, default=None), 0.8)
     gen = [r.generation["total"] for r in results if r.generation and r.n >= 7]
-    check("generation of a 7-joint arm, end to end", max(gen, default=None), 30.0, " s")
+    check("generation of a 7-joint arm in this process (imports done)", max(gen, default=None), 30.0, " s")
     return "\n".join(lines) + "\n"
 
 

@@ -77,6 +77,11 @@ def _graph(f: ca.Function) -> _Graph:
     return _Graph(ops, args, values, outputs, uses)
 
 
+# SX.binary(op, a, b) builds the same node as a + b, a * b, ... (the same simplifications),
+# about eight times faster from Python: the operators first dispatch through SWIG's overloads.
+_binary = ca.SX.binary
+
+
 def reassociate(f: ca.Function) -> ca.Function:
     """``f`` (an SX Function) with every sum reassociated for the shortest critical path."""
     if not f.is_a("SXFunction"):
@@ -128,7 +133,7 @@ def reassociate(f: ca.Function) -> ca.Function:
         def value(item: tuple) -> tuple[Any, float]:
             key, _, _, payload = item
             if isinstance(payload, tuple):
-                return payload[0] * payload[1], key + _LATENCY[ca.OP_MUL]
+                return _binary(ca.OP_MUL, payload[0], payload[1]), key + _LATENCY[ca.OP_MUL]
             return payload, key
 
         while len(heap) > 1:
@@ -139,22 +144,22 @@ def reassociate(f: ca.Function) -> ca.Function:
                 first, second = second, first
             acc, at = value(first)
             other = second[3]
-            term = other[0] * other[1] if isinstance(other, tuple) else other
+            term = _binary(ca.OP_MUL, other[0], other[1]) if isinstance(other, tuple) else other
             when = max(at, second[0]) + _LATENCY[ca.OP_ADD]
             # the fused product is written first: gcc fuses the product computed first into
             # the addition (CasADi emits an operation's first operand first), and an
             # opposite sign is carried to the enclosing sum rather than spent on a negation
             if first[2] == second[2]:
-                expr, sign = term + acc, first[2]
+                expr, sign = _binary(ca.OP_ADD, term, acc), first[2]
             elif second[2] > 0 or any(item[2] > 0 for item in heap):
-                expr, sign = term - acc, second[2]
+                expr, sign = _binary(ca.OP_SUB, term, acc), second[2]
             else:                                   # the last positive term: keep it positive
-                expr, sign = acc - term, 1
+                expr, sign = _binary(ca.OP_SUB, acc, term), 1
             heapq.heappush(heap, (when, seq, sign, expr))
             seq += 1
         expr, when = value(heap[0])
         if heap[0][2] < 0:
-            expr, when = -expr, when + _LATENCY[ca.OP_NEG]
+            expr, when = ca.SX.unary(ca.OP_NEG, expr), when + _LATENCY[ca.OP_NEG]
         return expr, when
 
     for node, op in enumerate(ops):
@@ -170,7 +175,7 @@ def reassociate(f: ca.Function) -> ca.Function:
             built[node], ready[node] = rebuild_sum(node)
         else:
             operands = [built[i] for i in a]
-            built[node] = ca.SX.binary(op, *operands) if len(a) == 2 else ca.SX.unary(op, operands[0])
+            built[node] = _binary(op, *operands) if len(a) == 2 else ca.SX.unary(op, operands[0])
             ready[node] = max((ready[i] for i in a), default=0.0) + _LATENCY.get(op, _OTHER)
 
     results = []
