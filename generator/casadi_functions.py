@@ -200,6 +200,28 @@ def quickest_index(inputs: list[ca.SX], candidates: list[ca.SX]) -> int:
     return scores.index(min(scores))
 
 
+def one_angle_polynomial(dyn: Dynamics) -> sp.Matrix | None:
+    """The rigid-body torques as polynomials in the cosine and sine of the one joint angle they
+    depend on, in Horner's form (coefficients over qd and qdd); None when they depend on more
+    than one angle (or none).
+
+    A 2-joint arm's torques depend on q2 alone. Newton-Euler computes them through the link
+    velocities and forces that follow the sine of q2, so its longest chain of dependent
+    operations runs after the sine; as a polynomial in (cos q2, sin q2) every coefficient is
+    computed while the sine is, and only Horner's few steps follow it (chain2: 61 operations and
+    89 -> 81 cycles, 12 % faster natively). From two angles on the expanded polynomial grows
+    too fast (chain3: 182 -> 426 operations), so it is not built there: the test of the
+    angles reads the program's dependencies only, nothing is expanded."""
+    tau = list(dyn.rigid_tau)
+    used = dyn.program.used_by(tau)
+    trig = [(sym, expr) for sym, expr in used.assignments if isinstance(expr, (sp.sin, sp.cos))]
+    if len({expr.args[0] for _, expr in trig}) != 1:
+        return None
+    gens = [sym for sym, _ in trig]
+    expanded = used.expand(sp.Matrix(tau), keep=gens)
+    return sp.Matrix([sp.polys.polyfuncs.horner(sp.expand(x), *gens) for x in expanded])
+
+
 def core_expressions(dyn: Dynamics) -> CoreExpressions:
     """Translate the numeric derivation and apply the joint law (joint_law.py)."""
     kin = dyn.kinematics
@@ -230,6 +252,10 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
     rigid_tau = mat(dyn.rigid_tau)
     bias = bias_of(rigid_tau, qdd)
     tau_id = joint_law.inverse_dynamics(rigid_tau, qdd, qd, armature, viscous, coulomb, ca.sign)
+    polynomial = one_angle_polynomial(dyn)
+    if polynomial is not None:
+        tau_poly = joint_law.inverse_dynamics(mat(polynomial), qdd, qd, armature, viscous, coulomb, ca.sign)
+        tau_id = [tau_id, tau_poly][quickest_index([q, qd, qdd], [tau_id, tau_poly])]
     b_fd = joint_law.forward_dynamics_rhs(tau, bias, qd, viscous, coulomb, ca.sign)
     qdd_fd = _cholesky_solve(M + ca.diag(armature), b_fd)
     if dyn.qdd_articulated is not None:

@@ -130,3 +130,65 @@ def test_jacobian_forms_on_dh_arms(robot):
         ref = oracle.J(q)
         worst = [_relative(got, ref) for got in f(q)]
         assert max(worst) < 1e-10, worst
+
+
+TWO_JOINTS = """name: vertical_first
+source: test
+licence: none
+convention: standard
+gravity: [0.0, 0.0, -9.81]
+joints:
+  - name: j1
+    type: revolute
+    d: 0.2
+    a: 0.0
+    alpha: 1.5707963267948966
+    offset: 0.0
+    inertial:
+      mass: 2.0
+      com: [0.03, -0.02, 0.05]
+      inertia: {ixx: 0.012, iyy: 0.015, izz: 0.011, ixy: 0.001, ixz: 0.0, iyz: -0.002}
+  - name: j2
+    type: revolute
+    d: 0.05
+    a: 0.3
+    alpha: 0.0
+    offset: 0.4
+    inertial:
+      mass: 1.5
+      com: [-0.1, 0.01, 0.02]
+      inertia: {ixx: 0.01, iyy: 0.018, izz: 0.014, ixy: 0.0, ixz: 0.002, iyz: 0.0}
+"""
+
+
+def test_inverse_dynamics_as_a_polynomial_in_one_angle(tmp_path):
+    """A 2-joint arm whose first axis is along gravity: its torques depend on q2 alone (through
+    cos and sin of q2 + offset), and their polynomial in those two agrees with Pinocchio's
+    rnea; the build takes it over Newton-Euler. An arm whose torques depend on two angles is
+    not expanded."""
+    from generator.casadi_functions import count_operations, one_angle_polynomial, translate_program
+    path = tmp_path / "vertical_first.yaml"
+    path.write_text(TWO_JOINTS)
+    dyn = derive(generator.read(path))
+    kin = dyn.kinematics
+    polynomial = one_angle_polynomial(dyn)
+    assert polynomial is not None
+    q_, qd_, qdd_ = (ca.SX.sym(x, 2) for x in ("q", "qd", "qdd"))
+    env: dict = {}
+    for i in range(2):
+        env[kin.q[i]], env[kin.qd[i]], env[dyn.qdd[i]] = q_[i], qd_[i], qdd_[i]
+    env.update({s: ca.SX.sym("x") for s in dyn.rhs})
+    mat = translate_program(dyn, env)
+    f = ca.Function("poly", [q_, qd_, qdd_], [mat(polynomial)])
+    newton_euler = ca.Function("ne", [q_, qd_, qdd_], [mat(dyn.rigid_tau)], {"cse": True})
+    oracle = oracle_from_file(path)
+    rng = np.random.default_rng(12)
+    for _ in range(20):
+        q, qd, qdd = (rng.uniform(-2, 2, 2) for _ in range(3))
+        assert _relative(f(q, qd, qdd), oracle.rnea(q, qd, qdd)) < 1e-12
+    core = core_expressions(dyn)
+    built = ca.Function("id", [core.symbols[x] for x in ("q", "qd", "qdd")],
+                        [core.outputs["inverse_dynamics"][0]], {"cse": True})
+    assert count_operations(built) < count_operations(newton_euler)
+    # planar2 (vertical plane): gravity brings in q1 as well
+    assert one_angle_polynomial(derive(generator.read("planar2"))) is None
