@@ -211,7 +211,11 @@ def one_angle_polynomial(dyn: Dynamics) -> sp.Matrix | None:
     computed while the sine is, and only Horner's few steps follow it (chain2: 61 operations and
     89 -> 81 cycles, 12 % faster natively). From two angles on the expanded polynomial grows
     too fast (chain3: 182 -> 426 operations), so it is not built there: the test of the
-    angles reads the program's dependencies only, nothing is expanded."""
+    angles reads the program's dependencies only, nothing is expanded. Nor beyond three joints,
+    where prismatic joints alone (polynomials in their positions) would make the expansion
+    long."""
+    if dyn.kinematics.n > 3:
+        return None
     tau = list(dyn.rigid_tau)
     used = dyn.program.used_by(tau)
     trig = [(sym, expr) for sym, expr in used.assignments if isinstance(expr, (sp.sin, sp.cos))]
