@@ -184,7 +184,7 @@ def run(model: Any, chain: Chain, samples: int = 20, seed: int = 0,
         ("Mdot - 2C skew", "|S + S^T|, S = Mdot - 2C", 1e-9, "structure"),
         ("C library = NumPy module", "generated NumPy module", 1e-12, "consistency"),
         ("C library = CasADi Function", "serialized CasADi Functions", 1e-12, "consistency"),
-        ("inverse dynamics", "Newton-Euler vs (M + armature) qdd + C qd + G + friction", 1e-12,
+        ("inverse dynamics", "emitted function vs (M + armature) qdd + C qd + G + friction", 1e-12,
          "consistency"),
         ("forward dynamics", "inverse of inverse dynamics", 1e-9, "consistency"),
     ]
