@@ -209,7 +209,8 @@ def one_angle_polynomial(dyn: Dynamics) -> sp.Matrix | None:
     velocities and forces that follow the sine of q2, so its longest chain of dependent
     operations runs after the sine; as a polynomial in (cos q2, sin q2) every coefficient is
     computed while the sine is, and only Horner's few steps follow it (chain2: 61 operations and
-    89 -> 81 cycles, 12 % faster natively). From two angles on the expanded polynomial grows
+    89 -> 81 cycles, 12 % faster natively; its bias 10 % and forward dynamics 6 %, which
+    core_expressions builds from the same form). From two angles on the expanded polynomial grows
     too fast (chain3: 182 -> 426 operations), so it is not built there: the test of the
     angles reads the program's dependencies only, nothing is expanded. Nor beyond three joints,
     where prismatic joints alone (polynomials in their positions) would make the expansion
@@ -254,12 +255,12 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
     # Newton-Euler terms (the check compares them with M qdd + C qd + G); the joint law adds
     # armature and friction (joint_law.py, the one definition).
     rigid_tau = mat(dyn.rigid_tau)
+    polynomial = one_angle_polynomial(dyn)
+    if polynomial is not None:   # the form for the inverse dynamics, its bias and forward dynamics
+        forms = [rigid_tau, mat(polynomial)]
+        rigid_tau = forms[quickest_index([q, qd, qdd], forms)]
     bias = bias_of(rigid_tau, qdd)
     tau_id = joint_law.inverse_dynamics(rigid_tau, qdd, qd, armature, viscous, coulomb, ca.sign)
-    polynomial = one_angle_polynomial(dyn)
-    if polynomial is not None:
-        tau_poly = joint_law.inverse_dynamics(mat(polynomial), qdd, qd, armature, viscous, coulomb, ca.sign)
-        tau_id = [tau_id, tau_poly][quickest_index([q, qd, qdd], [tau_id, tau_poly])]
     b_fd = joint_law.forward_dynamics_rhs(tau, bias, qd, viscous, coulomb, ca.sign)
     qdd_fd = _cholesky_solve(M + ca.diag(armature), b_fd)
     if dyn.qdd_articulated is not None:

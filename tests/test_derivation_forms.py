@@ -164,8 +164,8 @@ joints:
 def test_inverse_dynamics_as_a_polynomial_in_one_angle(tmp_path):
     """A 2-joint arm whose first axis is along gravity: its torques depend on q2 alone (through
     cos and sin of q2 + offset), and their polynomial in those two agrees with Pinocchio's
-    rnea; the build takes it over Newton-Euler. An arm whose torques depend on two angles is
-    not expanded."""
+    rnea; the build takes it over Newton-Euler, for the inverse dynamics, the bias and the
+    forward dynamics. An arm whose torques depend on two angles is not expanded."""
     from generator.casadi_functions import count_operations, one_angle_polynomial, translate_program
     path = tmp_path / "vertical_first.yaml"
     path.write_text(TWO_JOINTS)
@@ -190,5 +190,14 @@ def test_inverse_dynamics_as_a_polynomial_in_one_angle(tmp_path):
     built = ca.Function("id", [core.symbols[x] for x in ("q", "qd", "qdd")],
                         [core.outputs["inverse_dynamics"][0]], {"cse": True})
     assert count_operations(built) < count_operations(newton_euler)
+    # the bias and the forward dynamics come from the same form
+    syms = [core.symbols[x] for x in ("q", "qd", "qdd", "tau")]
+    bias = ca.Function("bias", syms[:2], [core.outputs["bias"][0]])
+    fd = ca.Function("fd", [syms[0], syms[1], syms[3]], [core.outputs["forward_dynamics"][0]])
+    identity = ca.Function("id", syms[:3], [core.outputs["inverse_dynamics"][0]])
+    for _ in range(10):
+        q, qd, qdd = (rng.uniform(-2, 2, 2) for _ in range(3))
+        assert _relative(bias(q, qd), oracle.rnea(q, qd, np.zeros(2))) < 1e-12
+        assert _relative(fd(q, qd, identity(q, qd, qdd)), qdd) < 1e-10
     # planar2 (vertical plane): gravity brings in q1 as well
     assert one_angle_polynomial(derive(generator.read("planar2"))) is None
