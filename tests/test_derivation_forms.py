@@ -161,6 +161,43 @@ joints:
 """
 
 
+PRISMATIC_FIRST = """convention: standard
+gravity: [0.3, -0.2, -9.81]
+joints:
+  - {name: lift, type: prismatic, theta: 0.3, a: 0.0, alpha: -1.5707963267948966, offset: 0.2,
+     limits: {lower: 0.0, upper: 0.5},
+     inertial: {mass: 2.0, com: [0.01, 0.02, -0.1], inertia: {ixx: 0.02, iyy: 0.025, izz: 0.01, ixy: 0.001}}}
+  - {name: reach, type: prismatic, theta: 0.0, a: 0.0, alpha: 0.7, offset: 0.1,
+     limits: {lower: 0.0, upper: 0.4},
+     inertial: {mass: 1.5, com: [0.0, 0.0, -0.05], inertia: {ixx: 0.01, iyy: 0.01, izz: 0.004}}}
+  - {name: wrist, type: revolute, d: 0.08, a: 0.03, alpha: 0.0, offset: -0.4,
+     inertial: {mass: 0.5, com: [0.01, 0.0, 0.02], inertia: {ixx: 0.001, iyy: 0.0012, izz: 0.0008, iyz: 0.0001}}}
+"""
+
+
+def test_prismatic_joints_and_one_angle(tmp_path):
+    """Two prismatic joints, then a revolute one, under a tilted gravity: the torques are
+    polynomials in the prismatic positions and in the one angle's cosine and sine."""
+    from generator.casadi_functions import one_angle_polynomial, translate_program
+    path = tmp_path / "ppr.yaml"
+    path.write_text(PRISMATIC_FIRST)
+    dyn = derive(generator.read(path))
+    kin = dyn.kinematics
+    polynomial = one_angle_polynomial(dyn)
+    assert polynomial is not None
+    q_, qd_, qdd_ = (ca.SX.sym(x, 3) for x in ("q", "qd", "qdd"))
+    env: dict = {}
+    for i in range(3):
+        env[kin.q[i]], env[kin.qd[i]], env[dyn.qdd[i]] = q_[i], qd_[i], qdd_[i]
+    env.update({s: ca.SX.sym("x") for s in dyn.rhs})
+    f = ca.Function("poly", [q_, qd_, qdd_], [translate_program(dyn, env)(polynomial)])
+    oracle = oracle_from_file(path)
+    rng = np.random.default_rng(13)
+    for _ in range(20):
+        q, qd, qdd = (rng.uniform(-1, 1, 3) for _ in range(3))
+        assert _relative(f(q, qd, qdd), oracle.rnea(q, qd, qdd)) < 1e-12
+
+
 def test_inverse_dynamics_as_a_polynomial_in_one_angle(tmp_path):
     """A 2-joint arm whose first axis is along gravity: its torques depend on q2 alone (through
     cos and sin of q2 + offset), and their polynomial in those two agrees with Pinocchio's
