@@ -14,7 +14,7 @@ of bench/scaling.py:
   vector at entry (robotgen_sincos, emit._batch_trig, whatever the function's size) against the
   same emission with one call per sine and cosine, timed the same way, with each function's
   operation count (emit._BATCH_MAX_OPS, the size up to which builds batch, was chosen from it).
-* **J's forms**: the four forms of J the derivation builds (casadi_functions._quickest picks one
+* **J's forms**: the four forms of J the derivation builds (casadi_functions.quickest_index picks one
   by operations plus critical path), each emitted alone and timed paired against the form of
   fewest operations; with each form's operations and critical path.
 * **reassociation**: every function emitted from the derivation with and without

@@ -209,8 +209,9 @@ def one_angle_polynomial(dyn: Dynamics) -> sp.Matrix | None:
     velocities and forces that follow the sine of q2, so its longest chain of dependent
     operations runs after the sine; as a polynomial in (cos q2, sin q2) every coefficient is
     computed while the sine is, and only Horner's few steps follow it (chain2: 61 operations and
-    89 -> 81 cycles, 12 % faster natively; its bias 10 % and forward dynamics 6 %, which
-    core_expressions builds from the same form). From two angles on the expanded polynomial grows
+    89 -> 81 cycles; against Pinocchio-CasADi natively 0.87 -> 0.66, `python bench/scaling.py
+    --no-time --peer`; its bias and forward dynamics, which core_expressions builds from the
+    same form, 50 -> 43 and 73 -> 66 operations). From two angles on the expanded polynomial grows
     too fast (chain3: 182 -> 426 operations), so it is not built there: the test of the
     angles reads the program's dependencies only, nothing is expanded. Nor beyond three joints,
     where prismatic joints alone (polynomials in their positions) would make the expansion

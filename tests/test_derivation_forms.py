@@ -175,27 +175,36 @@ joints:
 """
 
 
-def test_prismatic_joints_and_one_angle(tmp_path):
-    """Two prismatic joints, then a revolute one, under a tilted gravity: the torques are
-    polynomials in the prismatic positions and in the one angle's cosine and sine."""
+def _polynomial_against_rnea(path: Path, scale: float, seed: int):
+    """The description at ``path``'s one-angle polynomial torques (which must exist), translated,
+    against Pinocchio's rnea at 20 random states in [-scale, scale]; returns (dyn, (q, qd, qdd)
+    symbols, translator, oracle, rng) for further checks."""
     from generator.casadi_functions import one_angle_polynomial, translate_program
-    path = tmp_path / "ppr.yaml"
-    path.write_text(PRISMATIC_FIRST)
     dyn = derive(generator.read(path))
     kin = dyn.kinematics
     polynomial = one_angle_polynomial(dyn)
     assert polynomial is not None
-    q_, qd_, qdd_ = (ca.SX.sym(x, 3) for x in ("q", "qd", "qdd"))
+    syms = tuple(ca.SX.sym(x, kin.n) for x in ("q", "qd", "qdd"))
     env: dict = {}
-    for i in range(3):
-        env[kin.q[i]], env[kin.qd[i]], env[dyn.qdd[i]] = q_[i], qd_[i], qdd_[i]
+    for i in range(kin.n):
+        env[kin.q[i]], env[kin.qd[i]], env[dyn.qdd[i]] = (s[i] for s in syms)
     env.update({s: ca.SX.sym("x") for s in dyn.rhs})
-    f = ca.Function("poly", [q_, qd_, qdd_], [translate_program(dyn, env)(polynomial)])
+    mat = translate_program(dyn, env)
+    f = ca.Function("poly", list(syms), [mat(polynomial)])
     oracle = oracle_from_file(path)
-    rng = np.random.default_rng(13)
+    rng = np.random.default_rng(seed)
     for _ in range(20):
-        q, qd, qdd = (rng.uniform(-1, 1, 3) for _ in range(3))
+        q, qd, qdd = (rng.uniform(-scale, scale, kin.n) for _ in range(3))
         assert _relative(f(q, qd, qdd), oracle.rnea(q, qd, qdd)) < 1e-12
+    return dyn, syms, mat, oracle, rng
+
+
+def test_prismatic_joints_and_one_angle(tmp_path):
+    """Two prismatic joints, then a revolute one, under a tilted gravity: the torques are
+    polynomials in the prismatic positions and in the one angle's cosine and sine."""
+    path = tmp_path / "ppr.yaml"
+    path.write_text(PRISMATIC_FIRST)
+    _polynomial_against_rnea(path, 1.0, 13)
 
 
 def test_inverse_dynamics_as_a_polynomial_in_one_angle(tmp_path):
@@ -203,26 +212,11 @@ def test_inverse_dynamics_as_a_polynomial_in_one_angle(tmp_path):
     cos and sin of q2 + offset), and their polynomial in those two agrees with Pinocchio's
     rnea; the build takes it over Newton-Euler, for the inverse dynamics, the bias and the
     forward dynamics. An arm whose torques depend on two angles is not expanded."""
-    from generator.casadi_functions import count_operations, one_angle_polynomial, translate_program
+    from generator.casadi_functions import count_operations, one_angle_polynomial
     path = tmp_path / "vertical_first.yaml"
     path.write_text(TWO_JOINTS)
-    dyn = derive(generator.read(path))
-    kin = dyn.kinematics
-    polynomial = one_angle_polynomial(dyn)
-    assert polynomial is not None
-    q_, qd_, qdd_ = (ca.SX.sym(x, 2) for x in ("q", "qd", "qdd"))
-    env: dict = {}
-    for i in range(2):
-        env[kin.q[i]], env[kin.qd[i]], env[dyn.qdd[i]] = q_[i], qd_[i], qdd_[i]
-    env.update({s: ca.SX.sym("x") for s in dyn.rhs})
-    mat = translate_program(dyn, env)
-    f = ca.Function("poly", [q_, qd_, qdd_], [mat(polynomial)])
+    dyn, (q_, qd_, qdd_), mat, oracle, rng = _polynomial_against_rnea(path, 2.0, 12)
     newton_euler = ca.Function("ne", [q_, qd_, qdd_], [mat(dyn.rigid_tau)], {"cse": True})
-    oracle = oracle_from_file(path)
-    rng = np.random.default_rng(12)
-    for _ in range(20):
-        q, qd, qdd = (rng.uniform(-2, 2, 2) for _ in range(3))
-        assert _relative(f(q, qd, qdd), oracle.rnea(q, qd, qdd)) < 1e-12
     core = core_expressions(dyn)
     built = ca.Function("id", [core.symbols[x] for x in ("q", "qd", "qdd")],
                         [core.outputs["inverse_dynamics"][0]], {"cse": True})

@@ -163,11 +163,10 @@ __attribute__((noinline, cold)) static void robotgen_sincos_far(const double *x,
     }
 }
 
-/* the cosines and sines of the first n (at most 4) lanes of X, which holds x[0], ..., x[n - 1]
- * (zeros beyond), into c and s. The far path reads x, not X: no vector lives across its call,
- * which would make the caller spill it to a 32-byte aligned slot of its frame. */
-__attribute__((always_inline)) static inline void robotgen_sincos4(const double *x, robotgen_quad X, int n, double *c,
-                                                                   double *s) {
+/* the cosines and sines of x[0], ..., x[n - 1] (n at most 4; the lanes beyond hold zeros) into
+ * c and s */
+__attribute__((always_inline)) static inline void robotgen_sincos4(const double *x, int n, double *c, double *s) {
+  robotgen_quad X = {x[0], n > 1 ? x[1] : 0.0, n > 2 ? x[2] : 0.0, n > 3 ? x[3] : 0.0};
   robotgen_quad t, k, r, z, z2, ps, pc, S, C, hz, v, ax;
   robotgen_quad_bits q, pick, sb, cb, one = {1, 1, 1, 1}, two = {2, 2, 2, 2};
   robotgen_quad_mask near;
@@ -212,10 +211,8 @@ __attribute__((always_inline)) static inline void robotgen_sincos4(const double 
 __attribute__((always_inline)) static inline void robotgen_sincos(const double *x, int n, double *c, double *s) {
   int i;
   for (i = 0; i + 4 <= n; i += 4)
-    robotgen_sincos4(x + i, (robotgen_quad){x[i], x[i + 1], x[i + 2], x[i + 3]}, 4, c + i, s + i);
-  if (n - i == 3) robotgen_sincos4(x + i, (robotgen_quad){x[i], x[i + 1], x[i + 2], 0.0}, 3, c + i, s + i);
-  if (n - i == 2) robotgen_sincos4(x + i, (robotgen_quad){x[i], x[i + 1], 0.0, 0.0}, 2, c + i, s + i);
-  if (n - i == 1) robotgen_sincos4(x + i, (robotgen_quad){x[i], 0.0, 0.0, 0.0}, 1, c + i, s + i);
+    robotgen_sincos4(x + i, 4, c + i, s + i);
+  if (i < n) robotgen_sincos4(x + i, n - i, c + i, s + i);
 }
 #else
 #define ROBOTGEN_TRIG_BATCH 1
