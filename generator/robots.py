@@ -107,8 +107,8 @@ class _DescriptionLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type
     """safe_load with three changes for robot descriptions.
 
     Anchors and aliases are refused (an alias bomb cannot expand), duplicate keys are errors
-    (the last one would otherwise win silently), and YAML 1.2 floats such as 1e-3 are numbers
-    (YAML 1.1 reads them as strings). libyaml's parser when PyYAML has it (about 10x faster than
+    (the last one would otherwise win silently), and numbers are read by YAML 1.2's core schema
+    (below: PyYAML's YAML 1.1 reads 1e-3 as text, 010 as 8 and 1:30 as 90). libyaml's parser when PyYAML has it (about 10x faster than
     the pure-Python one); the checks are on the composed node graph, so both behave alike.
     """
 
@@ -133,10 +133,44 @@ class _DescriptionLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type
         return super().construct_mapping(node, deep)
 
 
-_DescriptionLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789."))
+# Numbers follow YAML 1.2's core schema, not PyYAML's YAML 1.1: 010 is ten (1.1: octal 8),
+# 1:30 is text (1.1: sexagesimal 90), 1_000 is text (1.1: 1000), 0b11 is text. Text goes to
+# the description's arithmetic (arith.py), which refuses what is not a number, naming the field.
+_INT, _FLOAT = "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"
+_INT_RE = re.compile(r"^(?:[-+]?[0-9]+|0o[0-7]+|0x[0-9a-fA-F]+)$")
+_FLOAT_RE = re.compile(r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+                       r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$")
+_DescriptionLoader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag not in (_INT, _FLOAT)]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_DescriptionLoader.add_implicit_resolver(_INT, _INT_RE, list("-+0123456789"))
+_DescriptionLoader.add_implicit_resolver(_FLOAT, _FLOAT_RE, list("-+0123456789."))
+
+
+def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
+    text = loader.construct_scalar(node)
+    if not _INT_RE.match(text):
+        raise yaml.constructor.ConstructorError(
+            None, None, f"{text!r:.60} is not a YAML 1.2 integer", node.start_mark)
+    if text.startswith(("0o", "0x")):
+        return int(text[2:], 8 if text[1] == "o" else 16)
+    return int(text, 10)
+
+
+def _construct_float(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> float:
+    text = loader.construct_scalar(node)
+    if not _FLOAT_RE.match(text) and not _INT_RE.match(text):
+        raise yaml.constructor.ConstructorError(
+            None, None, f"{text!r:.60} is not a YAML 1.2 number", node.start_mark)
+    if _INT_RE.match(text) and text.startswith(("0o", "0x")):
+        return float(int(text[2:], 8 if text[1] == "o" else 16))
+    return float(text.lstrip("+").replace(".inf", "inf").replace(".Inf", "inf")
+                 .replace(".INF", "inf").replace(".nan", "nan").replace(".NaN", "nan")
+                 .replace(".NAN", "nan"))
+
+
+_DescriptionLoader.add_constructor(_INT, _construct_int)
+_DescriptionLoader.add_constructor(_FLOAT, _construct_float)
 
 
 def load_yaml(path: Path) -> dict[str, Any]:

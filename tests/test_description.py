@@ -116,6 +116,22 @@ def test_arithmetic_reaches_every_yaml_number(tmp_path: Path):
     assert chain.joints[0].origin[0].value == math.pi / 2
 
 
+@pytest.mark.parametrize("text, value", [("010", 10.0), ("0.50", 0.5), ("+2", 2.0), ("0x10", 16.0),
+                                         ("0o17", 15.0), ("1E-1", 0.1)])
+def test_yaml_numbers_are_yaml_1_2(text, value, tmp_path: Path):
+    """PyYAML reads YAML 1.1, where 010 is octal 8 and 1:30 is sexagesimal 90: the description
+    loader reads numbers by YAML 1.2's core schema instead."""
+    chain = generator.read(_dh(tmp_path, a=text))
+    assert [s.value for s in chain.joints[0].post if s.kind == "tx"] == [value]
+
+
+@pytest.mark.parametrize("text", ["1:30", "1_000", "0b11", "190:20:30.15", "1_0.5"])
+def test_yaml_1_1_only_numbers_are_refused_naming_the_field(text, tmp_path: Path):
+    with pytest.raises(DescriptionError) as info:
+        generator.read(_dh(tmp_path, a=text))
+    assert info.value.field == "joints[0].a" and repr(text) in str(info.value)
+
+
 @pytest.mark.parametrize("text, reason", [
     ("__import__('os')", "unknown name"), ("e", "unknown name"), ("pi.real", "unexpected character"),
     ("abs(1)", "unknown name"), ("pi()", "unexpected"), ("2**3", "powers"), ("1e9999", "exponent"),
