@@ -7,6 +7,8 @@ file except through one of these (LaTeX has its own, latex/tables.tex_text).
 * C: :func:`c_string` gives a string literal, :func:`c_comment` text that is safe inside a
   ``/* ... */`` block comment: printable ASCII only, no ``*/`` or ``/*``, no trigraph ``??``, no
   line breaks (so no backslash-newline splice either).
+* XML: :func:`xml_comment` gives text that is safe inside ``<!-- ... -->`` (attribute values go
+  through xml.sax.saxutils.quoteattr).
 """
 
 from __future__ import annotations
@@ -58,3 +60,12 @@ def py_literal(value: object) -> str:
 def py_comment(text: object) -> str:
     """``text`` as the body of one ``#`` comment line (printable ASCII, no line break)."""
     return _hex_escapes(str(text))
+
+
+def xml_comment(text: object) -> str:
+    """``text`` as the body of an XML comment: printable ASCII, no ``--`` (which XML forbids
+    inside a comment) and no trailing ``-`` (which would run into the closing ``-->``)."""
+    out = _hex_escapes(str(text))
+    while "--" in out:
+        out = out.replace("--", "- -")
+    return out + " " if out.endswith("-") else out

@@ -20,12 +20,13 @@ import math
 import os
 import tempfile
 from pathlib import Path
-from xml.sax.saxutils import escape, quoteattr
+from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
 from .description import POSITION_LIMIT_MAX, Chain, Inertial, Joint
 from .errors import BuildError
+from .escape import xml_comment
 from .transforms import steps_matrix
 
 # Written where URDF (urdfdom) requires a number and the chain has no bound: position limits of an
@@ -125,13 +126,12 @@ def _limit_xml(joint: Joint, urdf_type: str) -> str:
 def urdf_text(chain: Chain) -> str:
     """The URDF document of ``chain`` (a string; see the module docstring)."""
     links = _link_names(chain)
-    out = ['<?xml version="1.0"?>\n',
-           f"<!-- Written by robot-dyngen from {escape(Path(chain.source).name or chain.name)} "
-           f"({escape(chain.kind)} chain). -->\n"]
+    origin = f"Written by robot-dyngen from {Path(chain.source).name or chain.name} ({chain.kind} chain)."
+    out = ['<?xml version="1.0"?>\n', f"<!-- {xml_comment(origin)} -->\n"]
     lost = [(j.name, j.armature) for j in chain.joints if j.armature]
     if lost:
-        text = ", ".join(f"{name.replace('--', '- -')}={arm!r}" for name, arm in lost)
-        out.append(f"<!-- armature [kg m^2 or kg], not representable in URDF: {escape(text)} -->\n")
+        text = ", ".join(f"{name}={arm!r}" for name, arm in lost)
+        out.append(f"<!-- {xml_comment('armature [kg m^2 or kg], not representable in URDF: ' + text)} -->\n")
     out.append(f"<robot name={quoteattr(chain.name)}>\n")
     out.append(f"  <link name={quoteattr(links[0])}/>\n")
     prev_post = np.eye(4)

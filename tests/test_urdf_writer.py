@@ -93,6 +93,24 @@ def test_names_escaped_and_armature_noted(tmp_path):
     assert back.joint_names[0] == 'a"<&>b'
 
 
+@pytest.mark.parametrize("name, source", [("a---b", "arm--x.yaml"), ("a-", "arm-.yaml"),
+                                          ("a--", "x---.yaml")])
+def test_comments_stay_well_formed_xml(name, source, tmp_path):
+    """XML forbids -- inside a comment and a - before its end: names and file names with
+    dashes still give a URDF that parses, and the names survive the round trip."""
+    import dataclasses
+    import xml.etree.ElementTree as ET
+    chain = generator.robots.read("planar2")
+    odd = dataclasses.replace(chain, source=str(tmp_path / source),
+                              joints=(dataclasses.replace(chain.joints[0], name=name, armature=0.1),)
+                              + chain.joints[1:])
+    path = write_urdf(odd, tmp_path / "odd.urdf")
+    ET.parse(path)
+    header = path.read_text().split("<robot")[0]
+    assert header.count("<!--") == 2 and all("--" not in c.split("-->")[0] for c in header.split("<!--")[1:])
+    assert chain_from_urdf(parse_urdf(path), "planar2").joint_names[0] == name
+
+
 def test_rpy_from_matrix_everywhere():
     rng = np.random.default_rng(3)
     angles = list(rng.uniform(-np.pi, np.pi, (200, 3)))
