@@ -107,13 +107,62 @@ def read_csv(path: Path, chain: Chain) -> MotionData:
                       arrays["tau"], str(path))  # type: ignore[arg-type]
 
 
+# The largest array an NPZ may hold, uncompressed [bytes]: an hour at 1 kHz of 7 joints' q, qd,
+# qdd and tau takes 0.8 GB. A member's size is checked, from the zip directory and from its .npy
+# header, before anything is decompressed (a zip bomb or a header claiming 10^12 elements is an
+# error, not an out-of-memory crash).
+NPZ_MAX_BYTES = 2 ** 31
+_NPZ_READ = frozenset({"t", "q", "qd", "qdd", "tau", "period", "harmonics", "a"})
+
+
+def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
+    """The arrays of an NPZ file that identification reads (_NPZ_READ), each checked for size
+    and type (real numbers) before it is decompressed."""
+    import zipfile
+    import zlib
+    from numpy.lib import format as npy
+
+    def refuse(why: str) -> DataError:
+        return DataError(f"{path}: not a readable .npz file: {why}")
+
+    arrays: dict[str, np.ndarray] = {}
+    try:
+        with zipfile.ZipFile(path) as archive:
+            for info in archive.infolist():
+                name = info.filename[:-4]
+                if not info.filename.endswith(".npy") or name not in _NPZ_READ:
+                    continue                      # other arrays are ignored, never decompressed
+                if info.file_size > NPZ_MAX_BYTES + 4096:
+                    raise refuse(f"array {name!r:.60} is {info.file_size:,} bytes uncompressed; at "
+                                 f"most {NPZ_MAX_BYTES:,} are read (split the recording)")
+                with archive.open(info) as member:
+                    version = npy.read_magic(member)
+                    if version == (1, 0):
+                        shape, _, dtype = npy.read_array_header_1_0(member)
+                    elif version == (2, 0):
+                        shape, _, dtype = npy.read_array_header_2_0(member)
+                    else:
+                        raise refuse(f"array {name!r:.60}: .npy format {version} is not read "
+                                     "(numpy.save writes 1.0 or 2.0)")
+                if dtype.kind not in "biuf" or dtype.hasobject:
+                    raise refuse(f"array {name!r:.60} holds {dtype}, expected real numbers")
+                nbytes = int(np.prod(shape, dtype=object)) * dtype.itemsize
+                if nbytes > NPZ_MAX_BYTES:
+                    raise refuse(f"array {name!r:.60} declares shape {shape} ({nbytes:,} bytes); "
+                                 f"at most {NPZ_MAX_BYTES:,} are read (split the recording)")
+                with archive.open(info) as member:
+                    arrays[name] = npy.read_array(member, allow_pickle=False)
+    except DataError:
+        raise
+    except (zipfile.BadZipFile, zlib.error, OSError, ValueError, EOFError, RuntimeError,
+            NotImplementedError, KeyError) as exc:
+        raise refuse(str(exc) or type(exc).__name__) from None
+    return arrays
+
+
 def read_npz(path: Path, chain: Chain) -> MotionData:
     """Read an NPZ file (module docstring) for ``chain``."""
-    try:
-        with np.load(path, allow_pickle=False) as f:
-            arrays = {k: np.array(f[k]) for k in f.files}
-    except (OSError, ValueError) as exc:
-        raise DataError(f"{path}: not a readable .npz file: {exc}") from None
+    arrays = _npz_arrays(path)
     missing = [k for k in ("t", "q", "tau") if k not in arrays]
     if missing:
         raise DataError(f"{path}: arrays {', '.join(missing)} are missing; expected t (N,), "

@@ -119,6 +119,48 @@ def test_data_files(tmp_path):
         read_data(tmp_path / "d.npz", chain)
 
 
+def _npy_header(shape) -> bytes:
+    import io
+    from numpy.lib import format as npy
+    out = io.BytesIO()
+    npy.write_array_header_1_0(out, {"descr": "<f8", "fortran_order": False, "shape": shape})
+    return out.getvalue()
+
+
+def test_hostile_npz_files_are_refused_before_decompressing(tmp_path):
+    """Not a zip, a header claiming 10^12 numbers, a zip bomb (3.2 GB of zeros in 3 MB), complex
+    numbers and a truncated array: each a one-line DataError naming the file, none read into
+    memory; an array identification does not use is never decompressed."""
+    import zipfile
+    chain = generator.read("planar2")
+    t = np.linspace(0.0, 1.0, 11)
+    (tmp_path / "notzip.npz").write_bytes(b"PK\x03\x04" + bytes(100))
+    with zipfile.ZipFile(tmp_path / "liar.npz", "w") as z:
+        z.writestr("t.npy", _npy_header((10 ** 12,)) + bytes(24))
+    with zipfile.ZipFile(tmp_path / "bomb.npz", "w", zipfile.ZIP_DEFLATED) as z:
+        with z.open("t.npy", "w", force_zip64=True) as member:
+            member.write(_npy_header((400_000_000,)))
+            for _ in range(191):
+                member.write(bytes(1 << 24))
+    np.savez(tmp_path / "complex.npz", t=t, q=np.zeros((11, 2), complex), tau=np.zeros((11, 2)))
+    with zipfile.ZipFile(tmp_path / "short.npz", "w") as z:
+        z.writestr("t.npy", _npy_header((100,)) + bytes(16))
+    cases = {"notzip": "not a zip file", "liar": r"declares shape \(1000000000000,\)",
+             "bomb": "bytes uncompressed; at most", "complex": "holds complex128, expected real",
+             "short": "EOF"}
+    for name, message in cases.items():
+        path = tmp_path / f"{name}.npz"
+        with pytest.raises(DataError, match=message) as err:
+            read_data(path, chain)
+        assert str(err.value).startswith(f"{path}: not a readable .npz file")
+    with zipfile.ZipFile(tmp_path / "extra.npz", "w") as z:     # an unused array: not read
+        z.writestr("notes.npy", _npy_header((10 ** 12,)))
+        for key, value in {"t": t, "q": np.zeros((11, 2)), "tau": np.ones((11, 2))}.items():
+            with z.open(f"{key}.npy", "w") as member:
+                np.lib.format.write_array(member, value)
+    assert np.array_equal(read_data(tmp_path / "extra.npz", chain).tau, np.ones((11, 2)))
+
+
 @pytest.fixture(scope="module")
 def planar_run(tmp_path_factory):
     """`identify planar2` from a position-only CSV through the CLI."""
