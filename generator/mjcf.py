@@ -25,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .description import INF, Chain, Inertial, Joint, check_chain, check_inertial
+from .description import (INF, JOINT_MAX, LENGTH_MAX, POSITION_LIMIT_MAX, Chain, Inertial, Joint,
+                          check_chain, check_inertial, element_name, gravity_vector, number)
 from .errors import DescriptionError, GeneratorError
 from .transforms import Step, xyz_rpy_steps
 from .urdf import merge
@@ -227,6 +228,21 @@ def _chain_joints(model, src: Path, path: list[int]):
     return joints, owners, pending, springs
 
 
+def _checked_joint(joint: Joint, k: int, src: Path) -> Joint:
+    """The bounds a URDF's joint is held to (robots/README.md, Bounds), on what MuJoCo compiled:
+    a printable name of at most NAME_MAX characters, limits, effort, armature, damping and
+    frictionloss finite and in range (the three last >= 0)."""
+    name = element_name(joint.name, src, f"joint[{k}]@name")
+    where = f"joint[{name}]"
+    for attr, key in (("lower", "range"), ("upper", "range")):
+        number(getattr(joint, attr), src, f"{where}@{key}", limit=POSITION_LIMIT_MAX, allow_inf=True)
+    number(joint.effort, src, f"{where}@actuatorfrcrange (or its actuators' forcerange)",
+           limit=JOINT_MAX, minimum=0, allow_inf=True)
+    for attr, key in (("armature", "armature"), ("viscous", "damping"), ("coulomb", "frictionloss")):
+        number(getattr(joint, attr), src, f"{where}@{key}", limit=JOINT_MAX, minimum=0)
+    return joint
+
+
 def _link_inertials(model, src: Path, owners: list[tuple[int, bool]], mode: str) -> list[Inertial]:
     """Each chain body with the subtree hanging from it (cut at the next chain body), merged."""
     children: dict[int, list[int]] = {b: [] for b in range(model.nbody)}
@@ -286,8 +302,19 @@ def chain_from_mjcf(path: Path, name: str, base: str | None = None, tip: str | N
              "the chain frozen at qpos0")]
     if springs:
         info.append(("ignored", f"joint springs (stiffness) of {', '.join(springs)}"))
+    joints = [_checked_joint(j, k, src) for k, j in enumerate(joints)]
+    for b in path_bodies:
+        element_name(_name(model, "body", b), src, f"body[{b}]@name", "body")
+    for k, steps in [(k, j.origin) for k, j in enumerate(joints)] + [(len(joints), tool)]:
+        for step in steps:
+            if step.kind[0] == "t":
+                number(step.value, src, f"joint[{k}]: a body's pos or a joint's pos (the "
+                       f"translation to {'the tip' if k == len(joints) else repr(joints[k].name)})",
+                       limit=LENGTH_MAX)
+    if gravity is None:
+        gravity = gravity_vector(list(_gravity(model, path_bodies[0])), src, "option@gravity")
     chain = Chain(name=name, kind="urdf", joints=tuple(joints), links=tuple(inertials),
-                  tool=tool, gravity=gravity if gravity is not None else _gravity(model, path_bodies[0]),
+                  tool=tool, gravity=gravity,
                   base_link=_name(model, "body", path_bodies[0]),
                   tip_link=_name(model, "body", path_bodies[-1]), link_names=tuple(link_names),
                   source=str(src), info=tuple(info))

@@ -147,3 +147,31 @@ def test_free_joint_and_bad_files(tmp_path):
         chain_from_mjcf(bad, "bad")
     with pytest.raises(DescriptionError, match="no such MJCF file"):
         chain_from_mjcf(tmp_path / "missing.xml", "missing")
+
+
+def _one_joint(tmp_path, joint: str = "", body: str = 'pos="0 0 0.1"', option: str = "",
+               name: str = "j1") -> object:
+    path = tmp_path / "one.xml"
+    path.write_text(f'<mujoco>{option}<worldbody><body name="l1" {body}><joint name="{name}" '
+                    f'type="hinge" axis="0 0 1" {joint}/><inertial pos="0.5 0 0" mass="1" '
+                    'diaginertia="0.01 0.1 0.1"/></body></worldbody></mujoco>')
+    return path
+
+
+@pytest.mark.parametrize("kwargs, field, message", [
+    ({"joint": 'damping="-5"'}, r"joint\[j1\]@damping", ">= 0"),
+    ({"joint": 'armature="1e300"'}, r"joint\[j1\]@armature", "out of range"),
+    ({"joint": 'frictionloss="-1"'}, r"joint\[j1\]@frictionloss", ">= 0"),
+    ({"joint": 'range="-1e300 1e300" limited="true"'}, r"joint\[j1\]@range", "out of range"),
+    ({"option": '<option gravity="0 0 -1e300"/>'}, r"option@gravity", "out of range"),
+    ({"body": 'pos="1e300 0 0"'}, r"joint\[0\]: a body's pos", "out of range"),
+    ({"name": "a&#10;b"}, r"joint\[0\]@name", "printable"),
+    ({"name": "a&#x1b;[31mb"}, r"joint\[0\]@name", "printable"),
+    ({"name": "x" * 300}, r"joint\[0\]@name", "at most 128")])
+def test_mjcf_values_held_to_the_urdf_bounds(kwargs, field, message, tmp_path):
+    """What MuJoCo compiles is checked like a URDF (robots/README.md, Bounds): names printable
+    and at most 128 characters, joint parameters finite, in range and >= 0 where they must be."""
+    path = _one_joint(tmp_path, **kwargs)
+    with pytest.raises(DescriptionError, match=f"one.xml: {field}.*{message}"):
+        chain_from_mjcf(path, "one")
+    assert chain_from_mjcf(_one_joint(tmp_path), "one").joints[0].name == "j1"
