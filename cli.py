@@ -24,11 +24,19 @@ from typing import Sequence
 PROG = "robot-dyngen"
 
 
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError("must be a whole number >= 1")
+def _positive(text: str, most: int = 10 ** 6) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r:.40}") from None
+    if not 1 <= value <= most:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 1 and <= {most:,}")
     return value
+
+
+def _at_most(most: int):
+    """_positive with another upper bound."""
+    return lambda text: _positive(text, most)
 
 
 def _natural(text: str) -> int:
@@ -307,7 +315,7 @@ def parser() -> argparse.ArgumentParser:
                        "kinematics and energies, plus structural properties (M symmetric positive "
                        "definite, Mdot - 2C skew). Prints a table; exit status 0 only if all pass.")
     _robot_args(c, builds)
-    c.add_argument("--samples", type=_positive, default=20, help="random states (default 20)")
+    c.add_argument("--samples", type=_at_most(100_000), default=20, help="random states (default 20)")
     c.add_argument("--seed", type=_natural, default=0, help="random seed (default 0)")
     c.add_argument("--parameters", action="store_true",
                    help="also check the regressors (generates the parameters group if needed)")
@@ -352,8 +360,8 @@ def parser() -> argparse.ArgumentParser:
                        "Writes excitation.csv, excitation.npz and excitation.png into OUT.")
     x.add_argument("robot", metavar="ROBOT", help="name in robots/ or path to a .yaml/.urdf file")
     x.add_argument("--period", type=_positive_float, default=10.0, help="period [s] (default 10)")
-    x.add_argument("--harmonics", type=_positive, default=5, help="harmonics (default 5)")
-    x.add_argument("--samples", type=_positive, default=200,
+    x.add_argument("--harmonics", type=_at_most(1000), default=5, help="harmonics (default 5)")
+    x.add_argument("--samples", type=_at_most(10 ** 7), default=200,
                    help="samples on one period (default 200)")
     x.add_argument("--acceleration", type=_positive_float, default=None,
                    help="acceleration limit [rad/s^2 or m/s^2] of every joint (default 5)")

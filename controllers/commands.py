@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -60,8 +61,8 @@ def add_commands(subparsers: Any) -> None:
                     "velocity controller follows it, and the other controllers for comparison.")
     p.add_argument("robot", help="robot name or description file, e.g. sawyer")
     p.add_argument("--controllers", help=f"comma-separated subset of: {', '.join(known)} (default all but variants)")
-    p.add_argument("--camera-rate", type=float, default=30.0, help="camera frames per second [Hz] (default 30)")
-    p.add_argument("--camera-noise", type=float, default=0.0005, help="marker position noise [m] (default 0.0005)")
+    p.add_argument("--camera-rate", type=_number(0, 1e4, above=True), default=30.0, help="camera frames per second [Hz] (default 30)")
+    p.add_argument("--camera-noise", type=_number(0, 1), default=0.0005, help="marker position noise [m] (default 0.0005)")
     p.add_argument("--out", help="output folder (default out/<robot>/servo)")
     _run_arguments(p, trajectory=False)
     p.set_defaults(func=_servo)
@@ -79,6 +80,23 @@ def add_commands(subparsers: Any) -> None:
     p.set_defaults(func=_compare)
 
 
+
+def _number(low: float, high: float, *, above: bool = False, integer: bool = False):
+    """An argparse type: a finite number in [low, high], or (low, high] with ``above``; a whole
+    number with ``integer``. Anything else is a one-line usage error naming the option."""
+    def parse(text: str) -> float:
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected {'a whole number' if integer else 'a number'}, got {text!r:.40}") from None
+        if not math.isfinite(value) or not (value > low if above else value >= low) or value > high:
+            raise argparse.ArgumentTypeError(
+                f"must be {'>' if above else '>='} {low:g} and <= {high:g}, got {text:.40}")
+        return value
+    return parse
+
+
 def _run_arguments(p: argparse.ArgumentParser, trajectory: bool = True) -> None:
     g = p.add_argument_group("controller")
     g.add_argument("--kp", help="position gain: a number or comma-separated per joint / per task row "
@@ -87,7 +105,7 @@ def _run_arguments(p: argparse.ArgumentParser, trajectory: bool = True) -> None:
     g.add_argument("--frame", choices=("tip", "spatial", "body"),
                    help="workspace_velocity: coordinates the gain multiplies (default tip)")
     if trajectory:
-        g.add_argument("--time-scale", type=float, default=1.0,
+        g.add_argument("--time-scale", type=_number(0, 100, above=True), default=1.0,
                        help="multiply the trajectory's duration (below 1: faster; default 1)")
         g.add_argument("--q0", help="start configuration [rad], comma-separated, e.g. --q0=-0.4,1.6 "
                                     "(default: the robot's home pose)")
@@ -95,24 +113,24 @@ def _run_arguments(p: argparse.ArgumentParser, trajectory: bool = True) -> None:
     g.add_argument("--plant", choices=PLANTS, default="builtin",
                    help="'builtin' (the generated dynamics, RK4) or 'mujoco' (MuJoCo on the robot's URDF; "
                         "optional extra: pip install robot-dyngen[mujoco])")
-    g.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
-    g.add_argument("--substeps", type=int, default=1, help="RK4 (and inner velocity loop) steps per control period")
-    g.add_argument("--payload", type=float, default=0.0, help="unmodelled tip payload [kg] (default 0)")
-    g.add_argument("--model-error", type=float, default=0.0,
+    g.add_argument("--rate", type=_number(0, 1e5, above=True), default=1000.0, help="control rate [Hz] (default 1000)")
+    g.add_argument("--substeps", type=_number(1, 1000, integer=True), default=1, help="RK4 (and inner velocity loop) steps per control period")
+    g.add_argument("--payload", type=_number(0, 1e4), default=0.0, help="unmodelled tip payload [kg] (default 0)")
+    g.add_argument("--model-error", type=_number(0, 0.9), default=0.0,
                    help="plant rigid-body dynamics = model's x (1 + d), d uniform in [-E, E] from --seed (default 0)")
     g.add_argument("--plant-model", help="robot name or description file generated as the plant (same joints, "
                                         "other parameters; default: the controller's model)")
-    g.add_argument("--viscous-error", type=float, default=0.0, help="unmodelled viscous friction [N m s/rad] per joint")
-    g.add_argument("--coulomb-error", type=float, default=0.0, help="unmodelled Coulomb friction [N m] per joint")
-    g.add_argument("--command-delay", type=int, default=0, help="ticks before a command reaches the arm (default 0)")
-    g.add_argument("--measurement-delay", type=int, default=0, help="ticks by which the measured state is old")
-    g.add_argument("--q-noise", type=float, default=0.0, help="joint position noise std [rad] (default 0)")
-    g.add_argument("--qd-noise", type=float, default=0.0, help="joint velocity noise std [rad/s] (default 0)")
+    g.add_argument("--viscous-error", type=_number(0, 1e4), default=0.0, help="unmodelled viscous friction [N m s/rad] per joint")
+    g.add_argument("--coulomb-error", type=_number(0, 1e4), default=0.0, help="unmodelled Coulomb friction [N m] per joint")
+    g.add_argument("--command-delay", type=_number(0, 10000, integer=True), default=0, help="ticks before a command reaches the arm (default 0)")
+    g.add_argument("--measurement-delay", type=_number(0, 10000, integer=True), default=0, help="ticks by which the measured state is old")
+    g.add_argument("--q-noise", type=_number(0, 10), default=0.0, help="joint position noise std [rad] (default 0)")
+    g.add_argument("--qd-noise", type=_number(0, 10), default=0.0, help="joint velocity noise std [rad/s] (default 0)")
     g.add_argument("--velocity-loop", choices=VELOCITY_LOOPS, default="arm",
                    help="velocity-controlled arm: 'arm' (inner PI loop on the dynamics) or 'ideal' (kinematic)")
-    g.add_argument("--velocity-bandwidth", type=float, default=10.0,
+    g.add_argument("--velocity-bandwidth", type=_number(0, 1e4, above=True), default=10.0,
                    help="bandwidth of the inner velocity loop [Hz] (default 10)")
-    g.add_argument("--velocity-lag", type=float, default=0.0,
+    g.add_argument("--velocity-lag", type=_number(0, 100), default=0.0,
                    help="with --velocity-loop ideal: first-order lag time constant [s] (default 0)")
     g.add_argument("--no-torque-limits", action="store_true", help="do not clip torques to the effort limits")
     g.add_argument("--seed", type=int, default=0, help="random seed of the noise and the model error (default 0)")

@@ -246,3 +246,16 @@ def test_validator_mass_matrix_and_gravity_match_the_reference(robot):
         M, G = mass_matrix_and_gravity(chain, q)
         np.testing.assert_allclose(M, ref.mass_matrix_from_energy(q) + armature, rtol=0, atol=1e-9)
         np.testing.assert_allclose(G, jacobian(ref.potential_energy, q), rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["check", "planar2", "--samples", "99999999999999999999"], "--samples: must be a whole number >= 1 and <= 100,000"),
+    (["excite", "planar2", "--samples", "100000000000000"], "--samples: must be a whole number >= 1 and <= 10,000,000"),
+    (["excite", "planar2", "--harmonics", "100000000"], "--harmonics: must be a whole number >= 1 and <= 1,000"),
+    (["check", "planar2", "--samples", "x"], "--samples: expected a whole number")])
+def test_cli_counts_are_bounded(argv, message, capsys):
+    """Counts that size a run (random states, samples, harmonics) have an upper bound: 10^20
+    states ran without end and 10^14 samples asked for hundreds of TiB."""
+    with pytest.raises(SystemExit) as info:
+        cli.main(argv)
+    assert info.value.code == 2 and message in capsys.readouterr().err
