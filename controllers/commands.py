@@ -80,7 +80,6 @@ def add_commands(subparsers: Any) -> None:
     p.set_defaults(func=_compare)
 
 
-
 def _number(low: float, high: float, *, above: bool = False, integer: bool = False):
     """An argparse type: a finite number in [low, high], or (low, high] with ``above``; a whole
     number with ``integer``. Anything else is a one-line usage error naming the option."""

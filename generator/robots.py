@@ -108,8 +108,9 @@ class _DescriptionLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type
 
     Anchors and aliases are refused (an alias bomb cannot expand), duplicate keys are errors
     (the last one would otherwise win silently), and numbers are read by YAML 1.2's core schema
-    (below: PyYAML's YAML 1.1 reads 1e-3 as text, 010 as 8 and 1:30 as 90). libyaml's parser when PyYAML has it (about 10x faster than
-    the pure-Python one); the checks are on the composed node graph, so both behave alike.
+    (below: PyYAML's YAML 1.1 reads 1e-3 as text, 010 as 8 and 1:30 as 90). libyaml's parser
+    when PyYAML has it (about 10x faster than the pure-Python one); the checks are on the
+    composed node graph, so both behave alike.
     """
 
     def construct_document(self, node):  # type: ignore[no-untyped-def]
@@ -147,26 +148,31 @@ _DescriptionLoader.add_implicit_resolver(_INT, _INT_RE, list("-+0123456789"))
 _DescriptionLoader.add_implicit_resolver(_FLOAT, _FLOAT_RE, list("-+0123456789."))
 
 
-def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
-    text = loader.construct_scalar(node)
-    if not _INT_RE.match(text):
-        raise yaml.constructor.ConstructorError(
-            None, None, f"{text!r:.60} is not a YAML 1.2 integer", node.start_mark)
+def _yaml12_int(text: str) -> int:
+    """A YAML 1.2 integer (text matching _INT_RE): decimal, 0o octal or 0x hexadecimal."""
     if text.startswith(("0o", "0x")):
         return int(text[2:], 8 if text[1] == "o" else 16)
     return int(text, 10)
 
 
+def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
+    text = loader.construct_scalar(node)
+    if not _INT_RE.match(text):
+        raise yaml.constructor.ConstructorError(
+            None, None, f"{text!r:.60} is not a YAML 1.2 integer", node.start_mark)
+    return _yaml12_int(text)
+
+
 def _construct_float(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> float:
     text = loader.construct_scalar(node)
-    if not _FLOAT_RE.match(text) and not _INT_RE.match(text):
+    if _INT_RE.match(text):
+        return float(_yaml12_int(text))
+    if not _FLOAT_RE.match(text):
         raise yaml.constructor.ConstructorError(
             None, None, f"{text!r:.60} is not a YAML 1.2 number", node.start_mark)
-    if _INT_RE.match(text) and text.startswith(("0o", "0x")):
-        return float(int(text[2:], 8 if text[1] == "o" else 16))
-    return float(text.lstrip("+").replace(".inf", "inf").replace(".Inf", "inf")
-                 .replace(".INF", "inf").replace(".nan", "nan").replace(".NaN", "nan")
-                 .replace(".NAN", "nan"))
+    if text.lstrip("+-").lower() in (".inf", ".nan"):
+        return float(text.replace(".", "", 1))        # -.inf -> -inf, .NaN -> NaN
+    return float(text)
 
 
 _DescriptionLoader.add_constructor(_INT, _construct_int)
