@@ -1,7 +1,8 @@
 """Generation benchmark (issue 2 targets): for each robot, a fresh `generate` in a subprocess.
 
-Prints per robot: wall time of each stage and in all (including C compilation), peak memory of
-the generating process (max RSS), and arithmetic operations of M, C, G (separately and fused in
+Prints per robot: wall time of each stage (the two halves of the dynamics run at once, and
+compilation overlaps them) and in all (including C compilation), peak memory of the generating
+process and its compilers (max RSS), and arithmetic operations of M, C, G (separately and fused in
 one function), against the targets for a 7-joint arm: whole generate < 60 s, < 2 GB, M + C + G
 <= 10,000 operations. Reference figures from the issue (same machine class): a naive SymPy
 Lagrangian 843 s and ~57,000 operations; SymPyBotics (symbolic parameters) ~22 s, M ~1,400 and
@@ -59,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
                         "baxter_left puma560 ur5)")
     robots = parser.parse_args(argv).robots
     print(f"machine: {cpu_model()}, {os.cpu_count()} cores, Python {platform.python_version()}")
-    head = (f"{'robot':<12} {'n':>2} {'derive s':>8} {'casadi s':>8} {'emit s':>6} {'compile s':>9} "
+    head = (f"{'robot':<12} {'n':>2} {'kin s':>6} {'world s':>7} {'joint s':>7} {'compile s':>9} "
             f"{'total s':>7} {'peak MB':>7} {'ops M':>6} {'ops C':>6} {'ops G':>6} {'M+C+G':>6} {'fused':>6} "
             f"{'symbolic M/C/G':>16}  targets")
     print(head)
@@ -76,13 +77,19 @@ def main(argv: list[str] | None = None) -> int:
             r = json.loads(proc.stdout.strip().splitlines()[-1])
             t, ops = r["timings"], r["ops"]
             mcg = ops["M"] + ops["C"] + ops["G"]
-            derive = t.get("kinematics", 0) + t.get("dynamics", 0)
+            world = t.get("dynamics", 0) + t.get("casadi", 0)
+            joint = t.get("dynamics_joint", 0) + t.get("casadi_joint", 0)
             meets = r["wall"] < 60 and r["peak_mb"] < 2048 and mcg <= 10000
             ok &= meets or r["n"] < 7
-            print(f"{robot:<12} {r['n']:>2} {derive:8.2f} {t.get('casadi', 0):8.2f} {t.get('emit', 0):6.2f} "
+            print(f"{robot:<12} {r['n']:>2} {t.get('kinematics', 0):6.2f} {world:7.2f} {joint:7.2f} "
                   f"{t.get('compile', 0):9.2f} {r['wall']:7.2f} {r['peak_mb']:7.0f} {ops['M']:6d} {ops['C']:6d} "
                   f"{ops['G']:6d} {mcg:6d} {ops['all']:6d} {'/'.join(str(r['sym'][k]) for k in 'MCG'):>16}  "
                   f"{'met' if meets else 'NOT met'}")
+    print("kin: the kinematics' derivation; world and joint: the two halves of the dynamics, "
+          "derived and translated at once in two processes (generator/forked.py; one after the "
+          "other with one core); compile: from the first compiler's start to the last link, "
+          "overlapping the derivation; total: the generate call in a fresh process, with its "
+          "imports of SymPy, CasADi and Jinja")
     print("ops: numeric parameters (what is emitted); 'symbolic M/C/G': the same derivation with "
           "DH lengths and inertial parameters as symbols, like SymPyBotics")
     print("targets (7 joints): total < 60 s, peak < 2048 MB, M+C+G <= 10000 operations; "

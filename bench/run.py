@@ -648,8 +648,9 @@ def report(results: list[RobotResult], info: dict[str, str], args: argparse.Name
         out.extend(peer_report(r))
         if r.generation:
             g = r.generation
-            parts = ", ".join(f"{k} {g[k]:.2f}" for k in ("kinematics", "dynamics", "casadi", "emit", "compile")
-                              if k in g)
+            parts = ", ".join(f"{k} {g[k]:.2f}" for k in ("kinematics", "dynamics", "casadi",
+                                                           "dynamics_joint", "casadi_joint",
+                                                           "emit", "compile") if k in g)
             out.append(f"generation in this process (its imports done), with compilation: "
                        f"{g['total']:.1f} s ({parts} s)")
         out.append("")

@@ -222,10 +222,18 @@ def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
 
 def _build(chain: Chain, target: Path, key: dict[str, Any], request: dict[str, Any],
            keep_documents: bool, say: Callable[[str], Any], t0: float) -> None:
-    """Derive, translate, emit and compile ``chain`` into ``target`` (the lock is held)."""
-    from .casadi_functions import build_functions
+    """Derive, translate, emit and compile ``chain`` into ``target`` (the lock is held).
+
+    The two halves of the dynamics (derive.PARTS) are derived at once where forked.can_fork
+    allows it: the joint-frame recursions (M, G, the inverse and forward dynamics) in a forked
+    child, which writes their C files, the base-frame composite bodies (C, the fused call) and
+    the kinematics' functions here. Each half's functions start compiling as soon as their
+    files are written, while the other half is still being derived."""
+    from . import forked
+    from .casadi_functions import PART_FUNCTIONS, build_functions
     from .derive import dynamics, kinematics
-    from .emit import write_build
+    from .emit import Staging, banner_of
+    from .functions import FUNCTIONS
     timings: dict[str, float] = {"read": time.perf_counter() - t0}
     say(f"read: {chain.kind} chain, {chain.n} joints {list(chain.joint_names)} "
         f"({timings['read']:.2f} s)")
@@ -233,20 +241,91 @@ def _build(chain: Chain, target: Path, key: dict[str, Any], request: dict[str, A
     kin = kinematics(chain)
     timings["kinematics"] = time.perf_counter() - t
     say(f"derive kinematics: fk, J, Jdot ({timings['kinematics']:.2f} s)")
-    t = time.perf_counter()
-    dyn = dynamics(kin)
-    timings["dynamics"] = time.perf_counter() - t
-    say(f"derive dynamics: M, C, G, {len(dyn.program)} intermediate quantities "
-        f"({timings['dynamics']:.2f} s)")
-    t = time.perf_counter()
-    specs = build_functions(dyn)
-    timings["casadi"] = time.perf_counter() - t
-    ops = {k: s.operations for k, s in specs.items() if k in ("M", "C", "G")}
-    say(f"casadi: {len(specs)} functions, operations M {ops['M']}, C {ops['C']}, "
-        f"G {ops['G']} ({timings['casadi']:.2f} s); compiling next")
-    write_build(chain, specs, target, key, timings, len(dyn.program), say, request,
-                keep_documents, data=core_data(chain), inputs=input_hashes(chain, request))
+    robot, banner = chain.name, banner_of(chain, request)
+    with Staging(target) as staging:
+        fork = forked.can_fork(toolchain.jobs())
+        joint = forked.start(_joint_half, kin, staging.folder, robot, banner, fork, fork=fork)
+        try:
+            if not fork:          # derived already, here: compile it while the rest derives
+                staging.compile_functions(robot, list(joint.result()["specs"]))
+            t = time.perf_counter()
+            dyn = dynamics(kin, part="world")
+            timings["dynamics"] = time.perf_counter() - t
+            t = time.perf_counter()
+            specs = build_functions(dyn, PART_FUNCTIONS["world"])
+            timings["casadi"] = time.perf_counter() - t
+            t = time.perf_counter()
+            staging.write_functions(robot, specs, banner)
+            timings["emit"] = time.perf_counter() - t
+            say(f"derive dynamics: C and the fused call from base-frame composite bodies "
+                f"({timings['dynamics']:.2f} s), translated ({timings['casadi']:.2f} s); "
+                f"compiling next, " + ("while a second process derives M, G and the inverse "
+                                      "and forward dynamics" if fork else "with those of M, G "
+                                      "and the inverse and forward dynamics, derived first"))
+            staging.compile_functions(robot, list(specs))
+        except BaseException:
+            joint.cancel()
+            raise
+        half = joint.result()
+        specs.update(half["specs"])
+        if fork:
+            staging.compile_functions(robot, list(half["specs"]))
+        for k, v in half["timings"].items():
+            timings[k] = v
+        size = len(dyn.program) + half["size"]
+        specs = {d.name: specs[d.name] for d in FUNCTIONS}
+        ops = {k: specs[k].operations for k in ("M", "C", "G")}
+        say(f"joint frames: M, G, inverse and forward dynamics ({timings['dynamics_joint']:.2f} s, "
+            f"translated {timings['casadi_joint']:.2f} s); {len(specs)} functions, "
+            f"{size} intermediate quantities, operations M {ops['M']}, C {ops['C']}, G {ops['G']}")
+        staging.finish(chain, specs, key, timings, size, say, request, keep_documents,
+                       data=core_data(chain), inputs=input_hashes(chain, request),
+                       bodies=half["bodies"])
     say(f"done: {target} ({time.perf_counter() - t0:.2f} s in all)")
+
+
+def _joint_half(kin: Any, folder: Path, robot: str, banner: str, serialize: bool) -> dict[str, Any]:
+    """The joint-frame half of a build (derive.dynamics part "joint"): derived, translated and
+    its functions' files written into ``folder``. Returns the FunctionSpecs (their CasADi
+    Functions serialized when this runs in a forked child), the stages' times and the number of
+    intermediate quantities it added, and the NumPy module's bodies of its functions."""
+    from .casadi_functions import PART_FUNCTIONS, build_functions
+    from .derive import dynamics
+    from .emit import write_functions
+    from .render import numpy_body
+    t = time.perf_counter()
+    dyn = dynamics(kin, part="joint")
+    timings = {"dynamics_joint": time.perf_counter() - t}
+    t = time.perf_counter()
+    specs = build_functions(dyn, PART_FUNCTIONS["joint"])
+    timings["casadi_joint"] = time.perf_counter() - t
+    t = time.perf_counter()
+    write_functions(robot, specs, folder, banner)
+    bodies = {name: numpy_body(spec) for name, spec in specs.items()}
+    timings["emit_joint"] = time.perf_counter() - t
+    if serialize:
+        specs = {name: _Serialized(s) for name, s in specs.items()}  # type: ignore[misc]
+    return {"specs": specs, "bodies": bodies, "timings": timings,
+            "size": len(dyn.program) - len(kin.program)}
+
+
+class _Serialized:
+    """A FunctionSpec on its way out of the forked child: its CasADi Function as text (CasADi's
+    own serialization), rebuilt into a FunctionSpec when unpickled in the parent."""
+
+    def __init__(self, spec: Any) -> None:
+        self.spec = spec
+
+    def __reduce__(self) -> tuple:
+        s = self.spec
+        return (_rebuild_spec, (s.name, s.function.serialize(), s.inputs, s.outputs, s.doc,
+                                s.vector))
+
+
+def _rebuild_spec(name: str, text: str, inputs: Any, outputs: Any, doc: str, vector: Any) -> Any:
+    import casadi as ca
+    from .casadi_functions import FunctionSpec
+    return FunctionSpec(name, ca.Function.deserialize(text), inputs, outputs, doc, vector)
 
 
 def input_hashes(chain: Chain, request: dict[str, Any]) -> dict[str, str]:

@@ -9,7 +9,7 @@ anything else is a bug and fails loudly.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Iterable
 
 import casadi as ca
 import sympy as sp
@@ -228,12 +228,22 @@ def one_angle_polynomial(dyn: Dynamics) -> sp.Matrix | None:
     return sp.Matrix([sp.polys.polyfuncs.horner(sp.expand(x), *gens) for x in expanded])
 
 
-def core_expressions(dyn: Dynamics) -> CoreExpressions:
-    """Translate the numeric derivation and apply the joint law (joint_law.py)."""
+# The core functions by the half of the derivation a build translates them with (derive.PARTS):
+# the base-frame composite bodies, or the joint-frame recursions. fk, J and Jdot need only the
+# kinematics, which both halves hold; J, whose four forms are compared (jacobian_forms), goes
+# with the joint half, so that the two processes of a build take about equally long.
+PART_FUNCTIONS = {"world": ("fk", "Jdot", "C", "all"),
+                  "joint": ("J", "M", "G", "bias", "inverse_dynamics", "forward_dynamics")}
+
+
+def core_expressions(dyn: Dynamics, names: Iterable[str] | None = None) -> CoreExpressions:
+    """Translate the numeric derivation and apply the joint law (joint_law.py); ``names``: the
+    outputs wanted (default all; a half-derived ``dyn`` serves its PART_FUNCTIONS)."""
     kin = dyn.kinematics
     chain = kin.chain
     if dyn.parameters.symbolic:
         raise BuildError("code is emitted from numeric derivations only")
+    want = set(names) if names is not None else {d.name for d in FUNCTIONS}
     n = chain.n
     q, qd = ca.SX.sym("q", n), ca.SX.sym("qd", n)
     qdd, tau = ca.SX.sym("qdd", n), ca.SX.sym("tau", n)
@@ -246,47 +256,57 @@ def core_expressions(dyn: Dynamics) -> CoreExpressions:
     for i, sym in enumerate(dyn.rhs):
         env[sym] = rhs[i]
     mat = translate_program(dyn, env)
-    M, C, G = mat(dyn.M), mat(dyn.C), mat(dyn.G)
-    J, Jdot, fk = mat(kin.J), mat(kin.Jdot), mat(kin.fk)
-    J_forms = jacobian_forms(kin, env, mat)
-    J_quickest = J_forms[quickest_index([q], J_forms)]
     armature = ca.DM([j.armature for j in chain.joints])
-    viscous = ca.DM([j.viscous for j in chain.joints])
-    coulomb = ca.DM([j.coulomb for j in chain.joints])
-    # Newton-Euler terms (the check compares them with M qdd + C qd + G); the joint law adds
-    # armature and friction (joint_law.py, the one definition).
-    rigid_tau = mat(dyn.rigid_tau)
-    polynomial = one_angle_polynomial(dyn)
-    if polynomial is not None:   # the form for the inverse dynamics, its bias and forward dynamics
-        forms = [rigid_tau, mat(polynomial)]
-        rigid_tau = forms[quickest_index([q, qd, qdd], forms)]
-    bias = bias_of(rigid_tau, qdd)
-    tau_id = joint_law.inverse_dynamics(rigid_tau, qdd, qd, armature, viscous, coulomb, ca.sign)
-    b_fd = joint_law.forward_dynamics_rhs(tau, bias, qd, viscous, coulomb, ca.sign)
-    qdd_fd = _cholesky_solve(M + ca.diag(armature), b_fd)
-    if dyn.qdd_articulated is not None:
-        qdd_aba = ca.substitute(mat(dyn.qdd_articulated), rhs, b_fd)
-        qdd_fd = _fewest_operations([q, qd, tau], [qdd_fd, qdd_aba])
-    outputs: dict[str, tuple[ca.SX, ...]] = {
-        "fk": (fk,), "J": (J_quickest,), "Jdot": (Jdot,), "M": (M,), "C": (C,), "G": (G,),
-        "bias": (bias,), "inverse_dynamics": (tau_id,), "forward_dynamics": (qdd_fd,),
-    }
-    # all: M and G from C's own composite bodies; the kinematics in C's axes (link frame 1)
-    # or the base frame's, whichever takes fewer operations together with the dynamics
-    shared = (mat(dyn.M_shared), C, mat(dyn.G_shared))
-    candidates = [shared + (J, Jdot, fk), shared + (mat(kin.J_local), mat(kin.Jdot_local), mat(kin.fk_local))]
-    outputs["all"] = candidates[_fewest_operations([q, qd], [ca.vertcat(*map(ca.vec, c)) for c in candidates],
-                                                   index=True)]
-    return CoreExpressions({"q": q, "qd": qd, "qdd": qdd, "tau": tau}, outputs, armature)
+    outputs: dict[str, tuple[ca.SX, ...]] = {}
+    if want & {"fk", "J", "Jdot", "C", "all"}:
+        J, Jdot, fk = mat(kin.J), mat(kin.Jdot), mat(kin.fk)
+        if "J" in want:
+            J_forms = jacobian_forms(kin, env, mat)
+            outputs["J"] = (J_forms[quickest_index([q], J_forms)],)
+        outputs.update(fk=(fk,), Jdot=(Jdot,))
+    if want & {"C", "all"}:
+        C = mat(dyn.C)
+        outputs["C"] = (C,)
+        if "all" in want:
+            # M and G from C's own composite bodies; the kinematics in C's axes (link frame 1)
+            # or the base frame's, whichever takes fewer operations together with the dynamics
+            shared = (mat(dyn.M_shared), C, mat(dyn.G_shared))
+            candidates = [shared + (J, Jdot, fk),
+                          shared + (mat(kin.J_local), mat(kin.Jdot_local), mat(kin.fk_local))]
+            outputs["all"] = candidates[_fewest_operations(
+                [q, qd], [ca.vertcat(*map(ca.vec, c)) for c in candidates], index=True)]
+    if want & {"M", "G", "bias", "inverse_dynamics", "forward_dynamics"}:
+        M, G = mat(dyn.M), mat(dyn.G)
+        viscous = ca.DM([j.viscous for j in chain.joints])
+        coulomb = ca.DM([j.coulomb for j in chain.joints])
+        # Newton-Euler terms (the check compares them with M qdd + C qd + G); the joint law adds
+        # armature and friction (joint_law.py, the one definition).
+        rigid_tau = mat(dyn.rigid_tau)
+        polynomial = one_angle_polynomial(dyn)
+        if polynomial is not None:   # the form for the inverse dynamics, its bias and forward dynamics
+            forms = [rigid_tau, mat(polynomial)]
+            rigid_tau = forms[quickest_index([q, qd, qdd], forms)]
+        bias = bias_of(rigid_tau, qdd)
+        tau_id = joint_law.inverse_dynamics(rigid_tau, qdd, qd, armature, viscous, coulomb, ca.sign)
+        b_fd = joint_law.forward_dynamics_rhs(tau, bias, qd, viscous, coulomb, ca.sign)
+        qdd_fd = _cholesky_solve(M + ca.diag(armature), b_fd)
+        if dyn.qdd_articulated is not None:
+            qdd_aba = ca.substitute(mat(dyn.qdd_articulated), rhs, b_fd)
+            qdd_fd = _fewest_operations([q, qd, tau], [qdd_fd, qdd_aba])
+        outputs.update(M=(M,), G=(G,), bias=(bias,), inverse_dynamics=(tau_id,),
+                       forward_dynamics=(qdd_fd,))
+    return CoreExpressions({"q": q, "qd": qd, "qdd": qdd, "tau": tau},
+                           {k: v for k, v in outputs.items() if k in want}, armature)
 
 
-def build_functions(dyn: Dynamics) -> dict[str, FunctionSpec]:
-    """The core functions of a robot (numeric parameters only)."""
-    core = core_expressions(dyn)
+def build_functions(dyn: Dynamics, names: Iterable[str] | None = None) -> dict[str, FunctionSpec]:
+    """The core functions of a robot (numeric parameters only), in FUNCTIONS order; ``names``:
+    only these (default all)."""
+    core = core_expressions(dyn, names)
     chain = dyn.kinematics.chain
     return {d.name: make_spec(chain.name, dimensions(chain.n), d,
                               [core.symbols[a.name] for a in d.inputs], core.outputs[d.name])
-            for d in FUNCTIONS}
+            for d in FUNCTIONS if d.name in core.outputs}
 
 
 # Functions whose sums are reassociated for a shorter critical path (latency.py says where it

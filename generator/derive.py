@@ -38,6 +38,7 @@ computed kinematics and energies, and against Pinocchio.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -433,7 +434,8 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
 @dataclass(frozen=True)
 class Dynamics:
     """M, C, G, the rigid-body inverse dynamics and each link's energies, over the program of
-    the kinematics."""
+    the kinematics. A half derived alone (dynamics(part=...)) leaves the other half's matrices
+    None and its tuples empty."""
 
     kinematics: Kinematics
     parameters: Parameters
@@ -664,7 +666,16 @@ def joint_frame_bodies(kin: Kinematics, pf: _ParamFactory, standard: bool,
     return bodies
 
 
-def dynamics(kin: Kinematics, standard_parameters: bool = False) -> Dynamics:
+# The two halves of dynamics(), each over its own program builder started from the kinematics'
+# program: "world" (C, G and M again from the base-frame composite bodies, the energies) and
+# "joint" (M, G, the Newton-Euler torques and articulated bodies in joint frames). Neither uses
+# the other's quantities, so a build derives them in two processes at once (build.py); the joint
+# half names its quantities y_k, so that both halves name them alike however they are run.
+PARTS = ("world", "joint")
+
+
+def dynamics(kin: Kinematics, standard_parameters: bool = False,
+             part: str | None = None) -> Dynamics:
     """M, C (Christoffel form), G and the rigid-body inverse dynamics of the kinematics' chain.
 
     M and the inverse dynamics come from the local-frame recursions (recursions.py); C, G and
@@ -672,38 +683,53 @@ def dynamics(kin: Kinematics, standard_parameters: bool = False) -> Dynamics:
     standard_parameters: every link inertial enters as its 10 standard parameters (m, h = m c
     and the inertia about the link origin, parameters.py) as symbols, so that M, C, G and the
     torques are linear in them (the regressor's derivation, regressor.py).
+    part: "world" or "joint" (PARTS) derives that half only; the other half's fields are None
+    and the program holds the kinematics and that half.
     """
+    if part not in (None, *PARTS):
+        raise ValueError(f"part must be one of {PARTS} or None, not {part!r}")
     n = kin.n
-    b = ProgramBuilder(kin.program)
     pf = _ParamFactory(kin.parameters.symbolic)
     pf.values.update(dict(kin.parameters.values))
     g = _gravity(kin.chain, pf)
-
-    g1 = b.let_matrix(mm(sp.Matrix(kin.local.R0).T, g))     # gravity in link frame 1's axes
-    world = [_world_body(kin, k, pf, standard_parameters, g1, b) for k in range(n)]
-    comp, dcomp, hcomp = _world_composites(world, b)
-    G_shared = _gravity_torques(kin, comp, g1, b)
-    C, M_shared = _christoffel(kin, comp, dcomp, hcomp, b)
-
-    steps = joint_steps(kin, pf, b)
-    bodies = joint_frame_bodies(kin, pf, standard_parameters, b)
-    M = mass_matrix(steps, bodies, b)
-    G = gravity_torques(steps, bodies, g, b)
     qdd = tuple(sp.Symbol(f"qdd{i + 1}", real=True) for i in range(n))
-    # the bias C qd + G is tau at qdd = 0, set after translation (casadi_functions.bias_of):
-    # a second pass here would cost sawyer's derivation 0.16 s for one operation more
-    tau = newton_euler(steps, bodies, kin.qd, qdd, g, b)
+    fields: dict[str, Any] = {}
+    added: list[tuple[sp.Symbol, sp.Expr]] = []
+    if part in (None, "world"):
+        b = ProgramBuilder(kin.program)
+        g1 = b.let_matrix(mm(sp.Matrix(kin.local.R0).T, g))     # gravity in link frame 1's axes
+        world = [_world_body(kin, k, pf, standard_parameters, g1, b) for k in range(n)]
+        comp, dcomp, hcomp = _world_composites(world, b)
+        G_shared = _gravity_torques(kin, comp, g1, b)
+        C, M_shared = _christoffel(kin, comp, dcomp, hcomp, b)
+        fields.update(C=Mat(C), M_shared=Mat(M_shared), G_shared=Mat(G_shared),
+                      com=tuple(w.com for w in world), kinetic=tuple(w.kinetic for w in world),
+                      potential=tuple(w.potential for w in world))
+        added += b.freeze().assignments[len(kin.program):]
+    if part in (None, "joint"):
+        b = ProgramBuilder(kin.program, prefix="y")
+        steps = joint_steps(kin, pf, b)
+        bodies = joint_frame_bodies(kin, pf, standard_parameters, b)
+        M = mass_matrix(steps, bodies, b)
+        G = gravity_torques(steps, bodies, g, b)
+        # the bias C qd + G is tau at qdd = 0, set after translation (casadi_functions.bias_of):
+        # a second pass here would cost sawyer's derivation 0.16 s for one operation more
+        tau = newton_euler(steps, bodies, kin.qd, qdd, g, b)
+        fields.update(M=Mat(M), G=Mat(G), rigid_tau=Mat(tau))
+        if not (kin.parameters.symbolic or standard_parameters) and n >= ARTICULATED_MIN_JOINTS:
+            rhs = tuple(sp.Symbol(f"rhs{i + 1}", real=True) for i in range(n))
+            armature = [exact(j.armature) for j in kin.chain.joints]
+            fields.update(rhs=rhs, qdd_articulated=Mat(articulated_forward(steps, bodies,
+                                                                           armature, rhs, b)))
+        added += b.freeze().assignments[len(kin.program):]
+    if part == "world":
+        fields.update(M=None, G=None, rigid_tau=None)
+    if part == "joint":
+        fields.update(C=None, M_shared=None, G_shared=None, com=(), kinetic=(), potential=())
     params = Parameters(kin.parameters.symbolic or standard_parameters, tuple(pf.values.items()))
-    rhs: tuple[sp.Symbol, ...] = ()
-    qdd_articulated = None
-    if not params.symbolic and n >= ARTICULATED_MIN_JOINTS:
-        rhs = tuple(sp.Symbol(f"rhs{i + 1}", real=True) for i in range(n))
-        armature = [exact(j.armature) for j in kin.chain.joints]
-        qdd_articulated = Mat(articulated_forward(steps, bodies, armature, rhs, b))
-    return Dynamics(kin, params, b.freeze(), Mat(M), Mat(C), Mat(G),
-                    tuple(w.com for w in world), tuple(w.kinetic for w in world),
-                    tuple(w.potential for w in world), Mat(g), qdd, Mat(tau), Mat(M_shared),
-                    Mat(G_shared), rhs, qdd_articulated)
+    return Dynamics(kinematics=kin, parameters=params,
+                    program=Program(kin.program.assignments + tuple(added)), gravity=Mat(g),
+                    qdd=qdd, **fields)
 
 
 def _gravity(chain: Chain, pf: _ParamFactory) -> sp.Matrix:

@@ -194,34 +194,86 @@ def _trig_header() -> str:
     return (CSRC / TRIG_HEADER).read_text()
 
 
+def write_function_c(robot: str, spec: FunctionSpec, folder: Path, banner: str) -> tuple[str, str]:
+    """<robot>_<name>.c and .h of one function (CasADi's code generator, then the input checks
+    hoisted and the sines inlined); returns the two file names."""
+    import casadi as ca
+    comment = f"/* {escape.c_comment(banner)} */\n"
+    stem = f"{robot}_{spec.name}"
+    cg = ca.CodeGenerator(f"{stem}.c", {"with_header": True})
+    cg.add(spec.function)
+    cg.generate(str(folder) + os.sep)
+    for file in (f"{stem}.c", f"{stem}.h"):
+        path = folder / file
+        text = path.read_text()
+        if file.endswith(".c"):
+            text = _inline_trig(_hoist_input_checks(text))
+            if spec.operations <= _BATCH_MAX_OPS:
+                text = _batch_trig(text)
+        path.write_text(comment + text)
+    return f"{stem}.c", f"{stem}.h"
+
+
+def write_header(robot: str, names: list[str], folder: Path, banner: str) -> str:
+    """<robot>.h, which includes every function's header; returns its file name."""
+    guard = f"{robot.upper()}_CASADI_H"
+    includes = "".join(f'#include "{robot}_{name}.h"\n' for name in names)
+    (folder / f"{robot}.h").write_text(f"/* {escape.c_comment(banner)} */\n#ifndef {guard}\n"
+                                       f"#define {guard}\n{includes}#endif\n")
+    return f"{robot}.h"
+
+
 def write_c(robot: str, specs: dict[str, FunctionSpec], folder: Path, banner: str) -> list[str]:
     """One C file per function (<robot>_<name>.c, CasADi's code generator) and <robot>.h that
     declares them all; returns the C file names. Separate translation units compile in parallel,
     and gcc's optimiser is superlinear in the size of one function, so this compiles faster than
     one large file."""
-    import casadi as ca
-    comment = f"/* {escape.c_comment(banner)} */\n"
-    sources, headers = [], []
-    for name, spec in specs.items():
-        stem = f"{robot}_{name}"
-        cg = ca.CodeGenerator(f"{stem}.c", {"with_header": True})
-        cg.add(spec.function)
-        cg.generate(str(folder) + os.sep)
-        for file in (f"{stem}.c", f"{stem}.h"):
-            path = folder / file
-            text = path.read_text()
-            if file.endswith(".c"):
-                text = _inline_trig(_hoist_input_checks(text))
-                if spec.operations <= _BATCH_MAX_OPS:
-                    text = _batch_trig(text)
-            path.write_text(comment + text)
-        sources.append(f"{stem}.c")
-        headers.append(f"{stem}.h")
-    guard = f"{robot.upper()}_CASADI_H"
-    includes = "".join(f'#include "{h}"\n' for h in headers)
-    (folder / f"{robot}.h").write_text(f"{comment}#ifndef {guard}\n#define {guard}\n{includes}"
-                                       f"#endif\n")
-    return sources + headers + [f"{robot}.h"]
+    pairs = [write_function_c(robot, spec, folder, banner) for spec in specs.values()]
+    return ([c for c, _ in pairs] + [h for _, h in pairs]
+            + [write_header(robot, list(specs), folder, banner)])
+
+
+def _compile_command(robot: str, folder: Path, unit: str,
+                     python_includes: list[str] | None = None) -> list[str]:
+    """The compiler command of one translation unit <unit>.c -> <unit>.o in ``folder``."""
+    extra = []
+    if unit == f"{robot}_pyext":
+        extra = ["-pthread", "-fvisibility=hidden", "-Wall", f"-I{folder}"]
+        extra += [f"-I{d}" for d in python_includes or []]
+    return [toolchain.compiler(), *toolchain.cflags(), "-fPIC", *extra, "-c",
+            "-o", str(folder / f"{unit}.o"), str(folder / f"{unit}.c")]
+
+
+def start_compiles(robot: str, folder: Path, units: list[str],
+                   python_includes: list[str] | None = None) -> toolchain.Batch:
+    """Compile the translation units <unit>.c of ``folder`` in the background (Batch.wait).
+
+    The longest first, so that the last compiler to finish started early: the extension first
+    (its few lines include the Python and NumPy headers, among the longest compiles, where its
+    file size would have started it last), then by file size."""
+    commands = [_compile_command(robot, folder, unit, python_includes) for unit in units]
+    commands.sort(key=lambda cmd: (Path(cmd[-1]).stem != f"{robot}_pyext",
+                                   -os.path.getsize(cmd[-1])))
+    return toolchain.start_all(commands, robot)
+
+
+def link_libraries(robot: str, folder: Path, functions: list[str],
+                   extension: str | None = None) -> Path:
+    """Link lib<robot>.so and, when ``extension`` names a file, the CPython extension from the
+    compiled objects (``functions``: the function units' names), then remove the objects."""
+    cc, flags = toolchain.compiler(), toolchain.cflags()
+    lib = folder / f"lib{robot}.so"
+    objects = [str(folder / f"{unit}.o") for unit in functions]
+    # -Bsymbolic: each library calls its own copy of <robot>_M etc., never another build's.
+    links = [[cc, *flags, "-shared", "-Wl,-Bsymbolic", "-o", str(lib), *objects,
+              str(folder / f"{robot}_wrap.o"), "-lm"]]
+    if extension:
+        links.append([cc, *flags, "-shared", "-pthread", "-Wl,-Bsymbolic", "-o",
+                      str(folder / extension), *objects, str(folder / f"{robot}_pyext.o"), "-lm"])
+    toolchain.run_all(links, robot)
+    for path in folder.glob("*.o"):
+        path.unlink(missing_ok=True)
+    return lib
 
 
 def compile_library(robot: str, folder: Path, sources: list[str], extension: str | None = None,
@@ -231,36 +283,10 @@ def compile_library(robot: str, folder: Path, sources: list[str], extension: str
     ``sources``: the generated function files (<robot>_<name>.c); each is compiled once to an
     object shared by both libraries, all of them and the two wrappers in parallel.
     """
-    cc, flags = toolchain.compiler(), toolchain.cflags()
-    lib = folder / f"lib{robot}.so"
-    units = [Path(s).stem for s in sources] + [f"{robot}_wrap"]
-    if extension:
-        units.append(f"{robot}_pyext")
-    obj = {name: folder / f"{name}.o" for name in units}
-    compiles = []
-    for name in units:
-        extra = []
-        if name == f"{robot}_pyext":
-            extra = ["-pthread", "-fvisibility=hidden", "-Wall", f"-I{folder}"]
-            extra += [f"-I{d}" for d in python_includes or []]
-        compiles.append([cc, *flags, "-fPIC", *extra, "-c", "-o", str(obj[name]),
-                         str(folder / f"{name}.c")])
-    # the longest compiles first, so that the last compiler to finish started early: the
-    # extension first (its few lines include the Python and NumPy headers, among the longest
-    # compiles, where its file size would have started it last), then by file size
-    compiles.sort(key=lambda cmd: (Path(cmd[-1]).stem != f"{robot}_pyext", -os.path.getsize(cmd[-1])))
-    toolchain.run_all(compiles, robot)
-    functions = [str(obj[Path(s).stem]) for s in sources]
-    # -Bsymbolic: each library calls its own copy of <robot>_M etc., never another build's.
-    links = [[cc, *flags, "-shared", "-Wl,-Bsymbolic", "-o", str(lib), *functions,
-              str(obj[f"{robot}_wrap"]), "-lm"]]
-    if extension:
-        links.append([cc, *flags, "-shared", "-pthread", "-Wl,-Bsymbolic", "-o",
-                      str(folder / extension), *functions, str(obj[f"{robot}_pyext"]), "-lm"])
-    toolchain.run_all(links, robot)
-    for path in obj.values():
-        path.unlink(missing_ok=True)
-    return lib
+    functions = [Path(s).stem for s in sources]
+    units = functions + [f"{robot}_wrap"] + ([f"{robot}_pyext"] if extension else [])
+    start_compiles(robot, folder, units, python_includes).wait()
+    return link_libraries(robot, folder, functions, extension)
 
 
 def limits(chain: Chain) -> dict[str, list[float | None]]:
@@ -304,17 +330,92 @@ def write_build(chain: Chain, specs: dict[str, FunctionSpec], target: Path, key:
     on-demand group). data: numbers recorded in the manifest (Manifest.data). inputs: the
     description files and their hashes (a cached load compares them without parsing).
     """
-    say = progress or (lambda msg: None)
     request = request or {"robot": chain.name}
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".tmp-{target.name}-", dir=target.parent))
-    robot = prefix or chain.name
-    try:
+    with Staging(target) as staging:
+        t = time.perf_counter()
+        staging.write_functions(prefix or chain.name, specs, banner_of(chain, request))
+        timings["emit"] = time.perf_counter() - t
+        return staging.finish(chain, specs, key, timings, derivation_size, progress, request,
+                              keep_documents, prefix, data, inputs)
+
+
+def write_functions(robot: str, specs: dict[str, FunctionSpec], folder: Path, banner: str) -> None:
+    """Each function's C source and header, and its serialized CasADi Function (casadi/)."""
+    for spec in specs.values():
+        write_function_c(robot, spec, folder, banner)
+        spec.function.save(str(folder / "casadi" / f"{spec.name}.casadi"))
+
+
+def banner_of(chain: Chain, request: dict[str, Any]) -> str:
+    """The comment at the head of every generated file: what made it, with which command."""
+    return render.banner(chain, manifest_mod.command_for(request))
+
+
+class Staging:
+    """A build being written: a temporary folder beside ``target`` that :meth:`finish` moves
+    into place whole. Function files may be written (by this process or a forked one) and
+    compiled in parts while the rest is still being derived; an error inside the ``with``
+    block, or :meth:`abort`, stops the compilers and removes the folder."""
+
+    def __init__(self, target: Path) -> None:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        self.target = target
+        self.folder = Path(tempfile.mkdtemp(prefix=f".tmp-{target.name}-", dir=target.parent))
+        (self.folder / "casadi").mkdir()
+        self._batches: list[toolchain.Batch] = []
+        self._compiling: set[str] = set()
+        self._compile_start: float | None = None
+
+    def __enter__(self) -> "Staging":
+        return self
+
+    def __exit__(self, kind: Any, value: Any, tb: Any) -> None:
+        if kind is not None:
+            self.abort()
+
+    def write_functions(self, robot: str, specs: dict[str, FunctionSpec], banner: str) -> None:
+        write_functions(robot, specs, self.folder, banner)
+
+    def compile_functions(self, robot: str, names: list[str]) -> None:
+        """Start compiling the functions ``names`` (their files written) in the background."""
+        units = [f"{robot}_{name}" for name in names if f"{robot}_{name}" not in self._compiling]
+        self._start(robot, units)
+
+    def _start(self, robot: str, units: list[str], includes: list[str] | None = None) -> None:
+        if not units:
+            return
+        if self._compile_start is None:
+            self._compile_start = time.perf_counter()
+        self._compiling.update(units)
+        self._batches.append(start_compiles(robot, self.folder, units, includes))
+
+    def abort(self) -> None:
+        for batch in self._batches:
+            batch.cancel()
+        self._batches = []
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+    def finish(self, chain: Chain, specs: dict[str, FunctionSpec], key: dict[str, Any],
+               timings: dict[str, float], derivation_size: int,
+               progress: Callable[[str], Any] | None = None,
+               request: dict[str, Any] | None = None, keep_documents: bool = False,
+               prefix: str | None = None, data: dict[str, Any] | None = None,
+               inputs: dict[str, str] | None = None,
+               bodies: dict[str, list[str]] | None = None) -> Path:
+        """The rest of the build once every function's files are written (``specs``: all of
+        them, in their order): the header, wrappers, NumPy module and manifest, the remaining
+        compiles and the links; then the folder replaces ``target``. bodies: the NumPy module's
+        function bodies already printed (render.numpy_body), by name."""
+        say = progress or (lambda msg: None)
+        request = request or {"robot": chain.name}
+        tmp, robot = self.folder, prefix or chain.name
         t = time.perf_counter()
         command = manifest_mod.command_for(request)
         banner = render.banner(chain, command)
-        c_files = write_c(robot, specs, tmp, banner)
-        sources = [f for f in c_files if f.endswith(".c")]
+        names = list(specs)
+        sources = [f"{robot}_{name}.c" for name in names]
+        c_files = sources + [f"{robot}_{name}.h" for name in names] + [
+            write_header(robot, names, tmp, banner)]
         includes, missing = toolchain.python_headers()
         extension: dict[str, str] | None = None
         module = tag = ""
@@ -325,23 +426,32 @@ def write_build(chain: Chain, specs: dict[str, FunctionSpec], target: Path, key:
             shutil.copyfile(CSRC / PYEXT_HEADER, tmp / PYEXT_HEADER)
         else:
             say(f"emit: no Python extension ({missing}); calls from Python will use ctypes")
-        ctx = render.context(chain, specs, command, robot,
-                             key["description_hash"], module, tag)
-        files = c_files + render.render_all(ctx, tmp, extension is not None)
+        # the C wrappers first, so that they compile while the NumPy module is printed
+        c_templates = [t for t in render.RENDERED if t[1].endswith(".c")]
+        c_templates += [render.PYEXT_TEMPLATE] if extension else []
+        ctx = render.context(chain, specs, command, robot, key["description_hash"], module, tag,
+                             bodies, with_bodies=False)
+        files = c_files + render.render_files(ctx, tmp, c_templates)
         table = {name: {"inputs": s.inputs, "outputs": s.outputs, "vector": s.vector, "doc": s.doc}
                  for name, s in specs.items()}
         (tmp / f"{robot}_api.h").write_text(c_api.render_header(
             robot, chain.n, table, chain.joint_names, dict(chain.info), banner))
         files.append(f"{robot}_api.h")
-        (tmp / "casadi").mkdir()
-        for name, spec in specs.items():
-            spec.function.save(str(tmp / "casadi" / f"{name}.casadi"))
-            files.append(f"casadi/{name}.casadi")
-        timings["emit"] = time.perf_counter() - t
+        units = [f"{robot}_{name}" for name in names]
+        self._start(robot, [u for u in units if u not in self._compiling]
+                    + [f"{robot}_wrap"] + ([f"{robot}_pyext"] if extension else []), includes)
+        ctx = render.context(chain, specs, command, robot, key["description_hash"], module, tag,
+                             bodies)
+        files += render.render_files(ctx, tmp, [t for t in render.RENDERED if t not in c_templates])
+        files += [f"casadi/{name}.casadi" for name in names]
+        timings["emit"] = timings.get("emit", 0.0) + time.perf_counter() - t
         say(f"emit: C, NumPy and CasADi files written ({timings['emit']:.2f} s)")
-        t = time.perf_counter()
-        compile_library(robot, tmp, sources, extension["file"] if extension else None, includes)
-        timings["compile"] = time.perf_counter() - t
+        for batch in self._batches:
+            batch.wait()
+        self._batches = []
+        link_libraries(robot, tmp, units, extension["file"] if extension else None)
+        assert self._compile_start is not None
+        timings["compile"] = time.perf_counter() - self._compile_start
         files.append(f"lib{robot}.so")
         if extension:
             files += [PYEXT_HEADER, extension["file"]]
@@ -352,11 +462,8 @@ def write_build(chain: Chain, specs: dict[str, FunctionSpec], target: Path, key:
                                  inputs or {})
         (tmp / manifest_mod.FILE_NAME).write_text(manifest.to_json())
         os.chmod(tmp, 0o755)
-        _swap_into_place(tmp, target, keep_documents)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return target
+        _swap_into_place(tmp, self.target, keep_documents)
+        return self.target
 
 
 def _swap_into_place(tmp: Path, target: Path, keep_documents: bool) -> None:

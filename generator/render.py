@@ -67,8 +67,12 @@ class RenderContext:
 
 
 def context(chain: Chain, specs: dict[str, FunctionSpec], command: str, prefix: str,
-            description_hash: str, module: str = "", tag: str = "") -> RenderContext:
-    """prefix: the C symbol prefix of the build (the robot's name, or <robot>_<group>)."""
+            description_hash: str, module: str = "", tag: str = "",
+            bodies: dict[str, list[str]] | None = None, with_bodies: bool = True) -> RenderContext:
+    """prefix: the C symbol prefix of the build (the robot's name, or <robot>_<group>).
+    bodies: NumPy bodies (numpy_body) already printed, by function name; with_bodies=False
+    leaves the others empty (a context for the C templates only, which do not use them)."""
+    bodies = bodies or {}
     if not _IDENTIFIER.match(prefix):
         raise BuildError(f"robot name {prefix!r} is not a C identifier (the description stage "
                          "should have refused it)")
@@ -85,7 +89,8 @@ def context(chain: Chain, specs: dict[str, FunctionSpec], command: str, prefix: 
             "text_signature": "(" + ", ".join(nm for nm, _ in spec.inputs) + ")",
             "sz_arg": max(f.sz_arg(), 1), "sz_res": max(f.sz_res(), 1),
             "sz_iw": f.sz_iw(), "sz_w": f.sz_w(),
-            "body": numpy_body(spec),
+            "body": (bodies[spec.name] if spec.name in bodies
+                     else numpy_body(spec) if with_bodies else []),
             "returns": (", ".join(f"{nm}_" for nm, _ in spec.outputs) if len(spec.outputs) > 1
                         else f"{spec.outputs[0][0]}_"),
         })
@@ -108,7 +113,11 @@ def render(template: str, ctx: RenderContext) -> str:
 
 def render_all(ctx: RenderContext, folder: Path, with_extension: bool) -> list[str]:
     """Render every per-robot file into ``folder``; returns the file names written."""
-    items = list(RENDERED) + ([PYEXT_TEMPLATE] if with_extension else [])
+    return render_files(ctx, folder, list(RENDERED) + ([PYEXT_TEMPLATE] if with_extension else []))
+
+
+def render_files(ctx: RenderContext, folder: Path, items: list[tuple[str, str]]) -> list[str]:
+    """Render the (template, file name pattern) ``items`` into ``folder``; their names."""
     written = []
     for template, pattern in items:
         name = pattern.format(robot=ctx.robot)

@@ -14,6 +14,7 @@ import shutil
 import subprocess
 import sys
 import sysconfig
+import threading
 from functools import lru_cache
 from pathlib import Path
 
@@ -182,30 +183,79 @@ def run_all(commands: list[list[str]], what: str) -> None:
     One _reaper.py process runs the whole batch, each command in a process group that is killed
     when this process dies (even by kill -9) or when this call is interrupted.
     """
-    if not commands:
-        return
-    cmd = [sys.executable, "-I", "-S", str(_REAPER), str(os.getpid()), str(jobs()),
-           str(COMPILE_TIMEOUT_S)]
-    try:
-        reaper = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                  stderr=subprocess.PIPE, text=True)
-    except OSError as exc:
-        raise BuildError(f"compiling {what}: {exc}") from None
-    try:
-        out, err = reaper.communicate(json.dumps(commands))
-    except BaseException:
+    start_all(commands, what).wait()
+
+
+class Batch:
+    """Compiler commands running in the background (:func:`start_all`): :meth:`wait` returns
+    when they are done (BuildError with the first failure's output), :meth:`cancel` kills them.
+
+    The reaper is started by the calling thread, which must outlive it (the kernel signals the
+    reaper when the thread that started it ends); a helper thread only feeds it the commands and
+    collects its output, so that this thread goes on deriving meanwhile."""
+
+    def __init__(self, commands: list[list[str]], what: str) -> None:
+        self.commands, self.what = commands, what
+        self._reaper: subprocess.Popen | None = None
+        self._thread: threading.Thread | None = None
+        self._out = self._err = ""
+        if not commands:
+            return
+        cmd = [sys.executable, "-I", "-S", str(_REAPER), str(os.getpid()), str(jobs()),
+               str(COMPILE_TIMEOUT_S)]
+        try:
+            self._reaper = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                            stderr=subprocess.PIPE, text=True)
+        except OSError as exc:
+            raise BuildError(f"compiling {what}: {exc}") from None
+        self._thread = threading.Thread(target=self._talk, args=(json.dumps(commands),),
+                                        name="robotgen-compile", daemon=True)
+        self._thread.start()
+
+    def _talk(self, text: str) -> None:
+        assert self._reaper is not None
+        try:
+            self._out, self._err = self._reaper.communicate(text)
+        except (OSError, ValueError) as exc:    # the reaper was killed meanwhile
+            self._err = str(exc)
+
+    def wait(self) -> None:
+        if self._reaper is None or self._thread is None:
+            return
+        try:
+            while self._thread.is_alive():
+                self._thread.join(0.05)          # short joins: Ctrl-C still interrupts
+        except BaseException:
+            self.cancel()
+            raise
+        reaper, out, err = self._reaper, self._out, self._err
+        self._reaper = self._thread = None
+        try:
+            results = json.loads(out)
+        except ValueError:
+            raise BuildError(f"compiling {self.what}: the compiler runner failed (exit "
+                             f"{reaper.returncode}):\n{err[-4000:]}") from None
+        for command, result in zip(self.commands, results):
+            if result["rc"] != 0 and (result["rc"] is not None or result["err"]):
+                raise BuildError(f"compiling {self.what} failed ({' '.join(command)}):\n"
+                                 f"{result['err'][-4000:]}")
+
+    def cancel(self) -> None:
+        """Kill the batch (the reaper kills every compiler's process group) and wait for it."""
+        reaper, thread = self._reaper, self._thread
+        self._reaper = self._thread = None
+        if reaper is None:
+            return
         if reaper.poll() is None:
-            reaper.terminate()          # the reaper kills every compiler's process group
+            reaper.terminate()
         try:
             reaper.wait(timeout=10)
         except subprocess.TimeoutExpired:
             reaper.kill()
-        raise
-    try:
-        results = json.loads(out)
-    except ValueError:
-        raise BuildError(f"compiling {what}: the compiler runner failed (exit "
-                         f"{reaper.returncode}):\n{err[-4000:]}") from None
-    for command, result in zip(commands, results):
-        if result["rc"] != 0 and (result["rc"] is not None or result["err"]):
-            raise BuildError(f"compiling {what} failed ({' '.join(command)}):\n{result['err'][-4000:]}")
+        if thread is not None:
+            thread.join(10)
+
+
+def start_all(commands: list[list[str]], what: str) -> Batch:
+    """Start compiler commands in the background, jobs() at a time, largest first (run_all)."""
+    return Batch(commands, what)

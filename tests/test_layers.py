@@ -24,7 +24,7 @@ for layer, modules in enumerate([
     # 2 emission (CasADi, templates, compiler)
     ["latency", "casadi_functions", "regressor", "base_parameters", "groups", "task_space", "render", "toolchain",
      "emit", "c_api",
-     "_reaper", "manifest"],
+     "_reaper", "manifest", "forked"],
     # 3 build: the pipeline in one call
     ["build"],
     # 4 runtime: the loaded model and the package's entry points
@@ -39,7 +39,7 @@ for layer, modules in enumerate([
 # Modules whose module-level imports must not pull in the generator's heavy machinery.
 LIGHT = {"errors", "escape", "locate", "transforms", "description", "dh", "urdf", "robots", "validate",
          "machine", "joint_law", "functions", "arith", "manifest", "build", "model",
-         "__init__", "toolchain"}
+         "__init__", "toolchain", "forked"}
 HEAVY = {"sympy", "casadi", "jinja2", "mujoco", "xacro", "scipy", "matplotlib"}
 
 

@@ -1,0 +1,176 @@
+"""A build's second process (generator/forked.py): the same build as one process, errors that
+cross the fork with their class and message, nothing half-written when it fails, and a child
+that never outlives its parent nor runs the parent's clean-up."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import generator
+from generator import derive, forked
+from generator.build import generate
+from generator.errors import BuildError, DescriptionError, GeneratorError, UnknownRobotError
+
+ROOT = Path(__file__).resolve().parent.parent
+LINUX = sys.platform.startswith("linux")
+needs_fork = pytest.mark.skipif(not (LINUX and forked.can_fork(2)),
+                                reason="forks on Linux only, with this thread alone")
+
+
+def _value(x: int) -> list[int]:
+    return [x, os.getpid()]
+
+
+def _raises(exc: BaseException) -> None:
+    raise exc
+
+
+@needs_fork
+def test_the_call_runs_in_another_process_and_returns_its_value():
+    value, pid = forked.start(_value, 7).result()
+    assert value == 7 and pid != os.getpid()
+    value, pid = forked.start(_value, 7, fork=False).result()
+    assert value == 7 and pid == os.getpid()
+
+
+@needs_fork
+@pytest.mark.parametrize("fork", [True, False])
+def test_errors_cross_with_their_class_and_message(fork: bool):
+    with pytest.raises(UnknownRobotError, match="no robot called x"):
+        forked.start(_raises, UnknownRobotError("no robot called x"), fork=fork).result()
+    # a class whose constructor takes other arguments than its message keeps the message
+    with pytest.raises(GeneratorError, match=r"arm\.yaml: joints\[0\]: bad"):
+        forked.start(_raises, DescriptionError("arm.yaml", "joints[0]", "bad"),
+                     fork=fork).result()
+
+
+@needs_fork
+def test_other_errors_of_the_child_become_a_build_error_that_names_them():
+    with pytest.raises(BuildError, match="second derivation process failed: ZeroDivisionError"):
+        forked.start(_raises, ZeroDivisionError("division by zero")).result()
+
+
+def _append_pid(path: Path) -> None:
+    with open(path, "a") as f:
+        f.write(f"{os.getpid()}\n")
+
+
+@needs_fork
+def test_the_child_never_runs_the_callers_clean_up(tmp_path: Path):
+    marker = tmp_path / "cleanups"
+    for target in (_value, _raises):
+        try:
+            call = forked.start(target, ValueError("x") if target is _raises else 1)
+            try:
+                call.result()
+            except BuildError:
+                pass
+        finally:
+            _append_pid(marker)
+    assert marker.read_text().split() == [str(os.getpid())] * 2
+
+
+@needs_fork
+def test_cancel_kills_the_child_at_once():
+    call = forked.start(time.sleep, 60)
+    t = time.monotonic()
+    call.cancel()
+    assert time.monotonic() - t < 5
+
+
+def _build_files(folder: Path) -> dict[str, str]:
+    return {p.name: p.read_text() for p in sorted(folder.iterdir())
+            if p.suffix in (".c", ".h", ".py")}
+
+
+@needs_fork
+def test_a_forked_build_is_the_same_build_as_one_in_one_process(tmp_path: Path, monkeypatch):
+    """Both halves name their quantities alike however they run, so the files are the same."""
+    said: list[str] = []
+    forked_build = generate("puma560", out=tmp_path / "forked", force=True,
+                                      progress=said.append)
+    assert any("while a second process derives" in line for line in said)
+    monkeypatch.setenv("ROBOTGEN_FORK", "0")
+    said.clear()
+    single = generate("puma560", out=tmp_path / "single", force=True,
+                                progress=said.append)
+    assert any("derived first" in line for line in said)
+    a, b = _build_files(forked_build.folder), _build_files(single.folder)
+    assert a.keys() == b.keys() and len(a) > 20
+    assert [name for name in a if a[name] != b[name]] == []
+    assert ({k: v.operations for k, v in forked_build.manifest.functions.items()}
+            == {k: v.operations for k, v in single.manifest.functions.items()})
+
+
+@needs_fork
+@pytest.mark.parametrize("fork", ["1", "0"])
+def test_a_failure_in_the_joint_half_leaves_nothing_behind(tmp_path: Path, monkeypatch,
+                                                           fork: str):
+    real = derive.dynamics
+
+    def failing(kin, standard_parameters=False, part=None):
+        if part == "joint":
+            raise BuildError("joint half broken on purpose")
+        return real(kin, standard_parameters, part)
+
+    monkeypatch.setattr(derive, "dynamics", failing)
+    monkeypatch.setenv("ROBOTGEN_FORK", fork)
+    out = tmp_path / "gen"
+    with pytest.raises(BuildError, match="joint half broken on purpose"):
+        generator.generate("planar2", out=out, force=True)
+    assert sorted(p.name for p in out.iterdir() if not p.name.startswith(".lock")) == []
+
+
+def _children(pid: int) -> list[int]:
+    found = []
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            fields = (proc / "stat").read_text().rsplit(")", 1)[1].split()
+            cmdline = (proc / "cmdline").read_bytes()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and b"_reaper.py" not in cmdline:
+            found.append(int(proc.name))
+    return found
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state not in ("Z", "X")
+
+
+@needs_fork
+def test_killing_the_generator_kills_its_second_process(tmp_path: Path):
+    out = tmp_path / "gen"
+    code = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); import generator; "
+            f"generator.generate('sawyer', out={str(out)!r}, verbose=True)")
+    proc = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.PIPE, text=True)
+    assert proc.stderr is not None
+    for line in proc.stderr:
+        if "derive kinematics" in line:
+            break
+    deadline = time.monotonic() + 30
+    children: list[int] = []
+    while not children and time.monotonic() < deadline and proc.poll() is None:
+        children = _children(proc.pid)
+        time.sleep(0.01)
+    assert children, "the second process never started"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 10
+    while any(map(_alive, children)) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(map(_alive, children))
+    assert not (out / "sawyer").exists()
