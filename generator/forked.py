@@ -103,7 +103,10 @@ class Call:
                 chunks.append(chunk)
         finally:
             os.close(self._fd)
-            os.waitpid(self._pid, 0)
+            try:
+                os.waitpid(self._pid, 0)
+            except ChildProcessError:   # SIGCHLD ignored by the program: the kernel reaped it
+                pass
             self._pid, self._fd = 0, -1
         return b"".join(chunks)
 

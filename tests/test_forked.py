@@ -174,3 +174,14 @@ def test_killing_the_generator_kills_its_second_process(tmp_path: Path):
         time.sleep(0.05)
     assert not any(map(_alive, children))
     assert not (out / "sawyer").exists()
+
+
+@needs_fork
+def test_a_program_that_ignores_sigchld_still_gets_the_result():
+    # With SIGCHLD ignored the kernel reaps the child itself and waitpid finds no child.
+    previous = signal.signal(signal.SIGCHLD, signal.SIG_IGN)
+    try:
+        value, pid = forked.start(_value, 3).result()
+    finally:
+        signal.signal(signal.SIGCHLD, previous)
+    assert value == 3 and pid != os.getpid()
