@@ -21,29 +21,11 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from generator.argtypes import number, seed, whole
+
 PROG = "robot-dyngen"
-
-
-def _positive(text: str, most: int = 10 ** 6) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r:.40}") from None
-    if not 1 <= value <= most:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 1 and <= {most:,}")
-    return value
-
-
-def _at_most(most: int):
-    """_positive with another upper bound."""
-    return lambda text: _positive(text, most)
-
-
-def _natural(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError("must be a whole number >= 0")
-    return value
+POSITIVE = whole(1, 10 ** 6)        # counts: steps, intervals, iterations
+POSITIVE_FLOAT = number(0, above=True)   # durations, radii, tolerances: finite and > 0
 
 
 def _robot_args(p: argparse.ArgumentParser, out_help: str) -> None:
@@ -94,7 +76,7 @@ def cmd_latex(args: argparse.Namespace) -> int:
 
 def cmd_list(args: argparse.Namespace) -> int:
     if args.robot is not None:
-        return _list_one(args.robot)
+        return _list_one(args.robot, args.xacro)
     from generator.robots import available, read, robots_dir
     from generator.errors import GeneratorError
     names = available()
@@ -112,11 +94,21 @@ def cmd_list(args: argparse.Namespace) -> int:
     return 0
 
 
-def _list_one(robot: str) -> int:
-    """One description: a URDF's tree (links, joints, chains), or a chain's joints."""
-    from generator.robots import load_yaml, read, resolve
+def _list_one(robot: str, xacro: bool = False) -> int:
+    """One description: a URDF's, xacro's or MJCF's tree (links, joints, chains), or a chain's
+    joints. Each format is read by its own reader (an MJCF or xacro file is not YAML)."""
+    from generator.robots import effective_source_options, load_yaml, read, resolve
     path = resolve(robot)
-    urdf = path if path.suffix.lower() == ".urdf" else None
+    suffix = path.suffix.lower()
+    packages, xacro = effective_source_options(None, xacro)
+    if xacro or suffix == ".xacro":
+        from generator.xacro_input import parse_xacro
+        _print_tree(_urdf_tree(parse_xacro(path, {k: Path(v) for k, v in packages.items()})))
+        return 0
+    if suffix == ".xml":
+        _print_tree(_mjcf_tree(path))
+        return 0
+    urdf = path if suffix == ".urdf" else None
     if urdf is None:
         data = load_yaml(path)
         if isinstance(data.get("urdf"), str):
@@ -127,33 +119,81 @@ def _list_one(robot: str) -> int:
         for name in chain.joint_names:
             print(f"  {name}")
         return 0
-    _print_urdf(urdf)
+    from generator.urdf import parse_urdf
+    _print_tree(_urdf_tree(parse_urdf(urdf)))
     return 0
 
 
-def _print_urdf(urdf: Path) -> None:
-    from generator.urdf import MOVING, leaves_below, parse_urdf
-    tree = parse_urdf(urdf)
-    moving = [j for j in tree.joints.values() if j.type in MOVING]
-    print(f"{urdf}: robot {tree.name!r}, {len(tree.links)} links, {len(tree.joints)} joints "
-          f"({len(moving)} moving)")
+class _Tree:
+    """What `list` prints of a tree-shaped description: its heading, root, and for each link
+    (body) the joints below it as (joint name, type, moving?, child link)."""
+
+    def __init__(self, heading: str, root: str,
+                 children: dict[str, list[tuple[str, str, bool, str]]]) -> None:
+        self.heading, self.root, self.children = heading, root, children
+
+
+def _urdf_tree(tree) -> _Tree:  # type: ignore[no-untyped-def]
+    from generator.urdf import MOVING
+    moving = sum(j.type in MOVING for j in tree.joints.values())
+    children = {link: [(name, tree.joints[name].type, tree.joints[name].type in MOVING,
+                        tree.joints[name].child) for name in names]
+                for link, names in tree.children.items()}
+    return _Tree(f"{tree.source}: robot {tree.name!r}, {len(tree.links)} links, "
+                 f"{len(tree.joints)} joints ({moving} moving)", tree.root, children)
+
+
+def _mjcf_tree(path: Path) -> _Tree:
+    """An MJCF file's bodies as links (compiled by MuJoCo); a body's joints, in MuJoCo's order,
+    lead to it (several joints of one body: the body is the child of the last)."""
+    from generator.mjcf import body_names, compile_model, joint_names, joint_type
+    model = compile_model(path)
+    bodies, joints = body_names(model), joint_names(model)
+    children: dict[str, list[tuple[str, str, bool, str]]] = {b: [] for b in bodies}
+    for b in range(1, model.nbody):
+        first, count = int(model.body_jntadr[b]), int(model.body_jntnum[b])
+        kinds = [joint_type(model, j) for j in range(first, first + count)]
+        children[bodies[int(model.body_parentid[b])]].append(
+            (", ".join(joints[first:first + count]) or "(welded)", ", ".join(kinds) or "fixed",
+             any(k in ("hinge", "slide") for k in kinds), bodies[b]))
+    return _Tree(f"{path}: MJCF model, {model.nbody} bodies (world included), {model.njnt} joints",
+                 bodies[0], children)
+
+
+LIST_INDENT_MAX = 40     # levels of indentation `list` draws; deeper levels print their depth
+
+
+def _print_tree(tree: _Tree) -> None:
+    """The tree from the root (iteratively: a chain of thousands of links is no recursion) and
+    the chains from the root to every leaf."""
+    print(tree.heading)
     print("links and joints (tree from the root; joint [type] -> child link):")
 
-    def walk(link: str, depth: int) -> None:
-        print(f"  {'  ' * depth}{link}")
-        for name in tree.children[link]:
-            joint = tree.joints[name]
-            print(f"  {'  ' * (depth + 1)}{name} [{joint.type}] ->")
-            walk(joint.child, depth + 2)
-    walk(tree.root, 0)
+    def line(depth: int, text: str) -> None:
+        if depth <= LIST_INDENT_MAX:
+            print(f"  {'  ' * depth}{text}")
+        else:
+            print(f"  {'  ' * LIST_INDENT_MAX}[{depth}] {text}")
+
+    stack = [("link", tree.root, 0)]          # pre-order, without recursion
+    while stack:
+        kind, text, depth = stack.pop()
+        line(depth, text)
+        if kind == "link":
+            for name, jtype, _, child in reversed(tree.children[text]):
+                stack.append(("link", child, depth + 2))
+                stack.append(("joint", f"{name}{f' [{jtype}]' if jtype else ''} ->", depth + 1))
     print(f"chains (--base {tree.root} --tip LEAF; any link on a chain can be --base or --tip):")
-    for leaf in leaves_below(tree, tree.root):
+    parent: dict[str, tuple[str, bool, str]] = {}
+    for link, joints in tree.children.items():
+        for name, _, moves, child in joints:
+            parent[child] = (name, moves, link)
+    for leaf in sorted(link for link, joints in tree.children.items() if not joints):
         path, link = [], leaf
-        while link in tree.parent_joint:
-            joint = tree.joints[tree.parent_joint[link]]
-            if joint.type in MOVING:
-                path.append(joint.name)
-            link = joint.parent
+        while link in parent:
+            name, moves, link = parent[link]
+            if moves:
+                path.append(name)
         path.reverse()
         print(f"  {tree.root} -> {leaf}: {len(path)} moving joints"
               + (f" ({', '.join(path)})" if path else ""))
@@ -221,13 +261,6 @@ def cmd_trajopt(args: argparse.Namespace) -> int:
     return 0
 
 
-def _positive_float(text: str) -> float:
-    value = float(text)
-    if not (value > 0 and value < float("inf")):
-        raise argparse.ArgumentTypeError("must be a positive finite number")
-    return value
-
-
 def _optimal_control_parsers(sub: argparse._SubParsersAction) -> None:
     builds = "folder for the output (default out/<robot>/mpc or out/<robot>/trajopt_<mode>)"
     m = sub.add_parser("mpc", help="track a tip circle with a receding-horizon MPC (CasADi Opti + IPOPT)",
@@ -235,16 +268,16 @@ def _optimal_control_parsers(sub: argparse._SubParsersAction) -> None:
                        "velocity and joint limits from the model, warm-started; run in closed loop on the "
                        "simulated arm. Writes mpc_*.png and metrics.json (tip error [mm], solve time [ms]).")
     _robot_args(m, builds)
-    m.add_argument("--horizon", type=_positive, default=20, help="horizon steps (default 20)")
-    m.add_argument("--dt", type=_positive_float, default=0.02, help="step and control period [s] (default 0.02)")
-    m.add_argument("--steps", type=_positive, default=100, help="closed-loop steps (default 100)")
-    m.add_argument("--radius", type=_positive_float, default=0.1, help="circle radius [m] (default 0.1)")
+    m.add_argument("--horizon", type=POSITIVE, default=20, help="horizon steps (default 20)")
+    m.add_argument("--dt", type=POSITIVE_FLOAT, default=0.02, help="step and control period [s] (default 0.02)")
+    m.add_argument("--steps", type=POSITIVE, default=100, help="closed-loop steps (default 100)")
+    m.add_argument("--radius", type=POSITIVE_FLOAT, default=0.1, help="circle radius [m] (default 0.1)")
     m.add_argument("--provider", choices=("graph", "compiled"), default="graph",
                    help="dynamics: graph (CasADi AD on the serialized graph) or compiled (step_rk4 "
                         "and its Jacobians from the build, where it has them)")
     m.add_argument("--jit", action="store_true", help="compile the NLP with CasADi's code generator and gcc")
-    m.add_argument("--max-iter", type=_positive, default=100, help="IPOPT max_iter (default 100)")
-    m.add_argument("--tol", type=_positive_float, default=1e-6, help="IPOPT tol (default 1e-6)")
+    m.add_argument("--max-iter", type=POSITIVE, default=100, help="IPOPT max_iter (default 100)")
+    m.add_argument("--tol", type=POSITIVE_FLOAT, default=1e-6, help="IPOPT tol (default 1e-6)")
     m.set_defaults(func=cmd_mpc)
     t = sub.add_parser("trajopt", help="optimise a rest-to-rest move (min-torque or min-time) and check it",
                        description="Direct multiple shooting with the same dynamics as mpc; the optimised "
@@ -253,8 +286,8 @@ def _optimal_control_parsers(sub: argparse._SubParsersAction) -> None:
     _robot_args(t, builds)
     t.add_argument("--mode", choices=("min-torque", "min-time"), default="min-torque",
                    help="objective (default min-torque)")
-    t.add_argument("--intervals", type=_positive, default=40, help="shooting intervals (default 40)")
-    t.add_argument("--duration", type=_positive_float, default=1.0,
+    t.add_argument("--intervals", type=POSITIVE, default=40, help="shooting intervals (default 40)")
+    t.add_argument("--duration", type=POSITIVE_FLOAT, default=1.0,
                    help="move time [s] (min-torque) or its initial guess (min-time) (default 1)")
     t.add_argument("--provider", choices=("graph", "compiled"), default="graph", help="as for mpc")
     t.add_argument("--jit", action="store_true", help="as for mpc")
@@ -315,8 +348,8 @@ def parser() -> argparse.ArgumentParser:
                        "kinematics and energies, plus structural properties (M symmetric positive "
                        "definite, Mdot - 2C skew). Prints a table; exit status 0 only if all pass.")
     _robot_args(c, builds)
-    c.add_argument("--samples", type=_at_most(100_000), default=20, help="random states (default 20)")
-    c.add_argument("--seed", type=_natural, default=0, help="random seed (default 0)")
+    c.add_argument("--samples", type=whole(1, 100_000), default=20, help="random states (default 20)")
+    c.add_argument("--seed", type=seed(), default=0, help="random seed (default 0)")
     c.add_argument("--parameters", action="store_true",
                    help="also check the regressors (generates the parameters group if needed)")
     c.add_argument("--derivatives", action="store_true",
@@ -348,9 +381,13 @@ def parser() -> argparse.ArgumentParser:
     e.set_defaults(func=cmd_export)
     ls = sub.add_parser("list", help="list the robots in robots/, or the links and chains of one file",
                         description="Without an argument: the robots in robots/. With a robot or "
-                        "a .urdf file: its links and joints as a tree and the chains from the root "
+                        "a .urdf, .xacro or MJCF .xml file: its links (bodies) and joints as a tree and the chains from the root "
                         "to every leaf, to choose --base and --tip.")
     ls.add_argument("robot", metavar="ROBOT", nargs="?", help="a robot name or description file")
+    ls.add_argument("--xacro", action="store_true",
+                    help="expand the file with xacro (also implied by a .xacro suffix); trusted files only")
+    ls.add_argument("--package-path", metavar="NAME=DIR", action="append", default=[],
+                    help="folder of package NAME for a xacro file's $(find NAME) (repeatable)")
     ls.set_defaults(func=cmd_list)
     x = sub.add_parser("excite", help="design an excitation trajectory for identification",
                        description="Design a periodic finite-Fourier-series trajectory that keeps "
@@ -359,15 +396,15 @@ def parser() -> argparse.ArgumentParser:
                        "limit, minimising the condition number of the stacked base regressor. "
                        "Writes excitation.csv, excitation.npz and excitation.png into OUT.")
     x.add_argument("robot", metavar="ROBOT", help="name in robots/ or path to a .yaml/.urdf file")
-    x.add_argument("--period", type=_positive_float, default=10.0, help="period [s] (default 10)")
-    x.add_argument("--harmonics", type=_at_most(1000), default=5, help="harmonics (default 5)")
-    x.add_argument("--samples", type=_at_most(10 ** 7), default=200,
+    x.add_argument("--period", type=POSITIVE_FLOAT, default=10.0, help="period [s] (default 10)")
+    x.add_argument("--harmonics", type=whole(1, 1000), default=5, help="harmonics (default 5)")
+    x.add_argument("--samples", type=whole(1, 10 ** 7), default=200,
                    help="samples on one period (default 200)")
-    x.add_argument("--acceleration", type=_positive_float, default=None,
+    x.add_argument("--acceleration", type=POSITIVE_FLOAT, default=None,
                    help="acceleration limit [rad/s^2 or m/s^2] of every joint (default 5)")
-    x.add_argument("--iterations", type=_natural, default=300,
+    x.add_argument("--iterations", type=whole(0, 100_000), default=300,
                    help="optimisation iterations (default 300)")
-    x.add_argument("--seed", type=_natural, default=0, help="random seed (default 0)")
+    x.add_argument("--seed", type=seed(), default=0, help="random seed (default 0)")
     x.add_argument("--no-friction", action="store_true",
                    help="rigid-body base parameters only (default: with joint friction)")
     x.add_argument("--out", metavar="DIR", help="output folder (default excitation_<robot>)")

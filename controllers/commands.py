@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from generator.argtypes import number as _number
+from generator.argtypes import seed as _seed
 
 from .base import ControllerError
 from .simulation import PLANTS, VELOCITY_LOOPS, PlantOptions
@@ -80,22 +82,6 @@ def add_commands(subparsers: Any) -> None:
     p.set_defaults(func=_compare)
 
 
-def _number(low: float, high: float, *, above: bool = False, integer: bool = False):
-    """An argparse type: a finite number in [low, high], or (low, high] with ``above``; a whole
-    number with ``integer``. Anything else is a one-line usage error naming the option."""
-    def parse(text: str) -> float:
-        try:
-            value = int(text) if integer else float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"expected {'a whole number' if integer else 'a number'}, got {text!r:.40}") from None
-        if not math.isfinite(value) or not (value > low if above else value >= low) or value > high:
-            raise argparse.ArgumentTypeError(
-                f"must be {'>' if above else '>='} {low:g} and <= {high:g}, got {text:.40}")
-        return value
-    return parse
-
-
 def _run_arguments(p: argparse.ArgumentParser, trajectory: bool = True) -> None:
     g = p.add_argument_group("controller")
     g.add_argument("--kp", help="position gain: a number or comma-separated per joint / per task row "
@@ -132,7 +118,7 @@ def _run_arguments(p: argparse.ArgumentParser, trajectory: bool = True) -> None:
     g.add_argument("--velocity-lag", type=_number(0, 100), default=0.0,
                    help="with --velocity-loop ideal: first-order lag time constant [s] (default 0)")
     g.add_argument("--no-torque-limits", action="store_true", help="do not clip torques to the effort limits")
-    g.add_argument("--seed", type=int, default=0, help="random seed of the noise and the model error (default 0)")
+    g.add_argument("--seed", type=_seed(), default=0, help="random seed of the noise and the model error (default 0)")
 
 
 def _options(args: argparse.Namespace) -> PlantOptions:

@@ -13,11 +13,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .errors import BuildError, DescriptionError, GeneratorError, UnknownRobotError
+from .errors import ArgumentError, BuildError, DescriptionError, GeneratorError, UnknownRobotError
 
 __version__ = "0.1.0"
 __all__ = ["load", "generate", "read", "available", "GeneratorError", "DescriptionError",
-           "UnknownRobotError", "BuildError", "__version__"]
+           "UnknownRobotError", "BuildError", "ArgumentError", "__version__"]
 
 
 def read(robot: str | Path, base: str | None = None, tip: str | None = None,
@@ -28,6 +28,9 @@ def read(robot: str | Path, base: str | None = None, tip: str | None = None,
     inertia_check: "strict" or "semidefinite"; wins over a YAML's ``inertia_check:`` key.
     package_paths, xacro: for xacro files (see robots.read).
     """
+    from .arguments import build_arguments
+    build_arguments("generator.read", robot, base, tip, None, inertia_check, package_paths,
+                    xacro=xacro)
     from .robots import read as _read
     return _read(robot, base, tip, inertia_check=inertia_check, package_paths=package_paths,
                  xacro=xacro)
@@ -63,7 +66,11 @@ def load(robot: str | Path, base: str | None = None, tip: str | None = None,
     inertia_check: "strict" (default) or "semidefinite"; wins over a YAML's key.
     package_paths: NAME -> folder for a xacro file's $(find NAME) and package://NAME;
     xacro: expand the file with xacro whatever its suffix.
+    Arguments of the wrong type (``out=5``, ``out=""``, ``verbose="no"``) raise ArgumentError.
     """
+    from .arguments import build_arguments
+    build_arguments("generator.load", robot, base, tip, out, inertia_check, package_paths,
+                    verbose=verbose, xacro=xacro)
     from .build import Progress, cached_build, generate as _generate
     from .model import Model
     folder = None

@@ -191,6 +191,9 @@ def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
              inertia_check: str | None = None, package_paths: dict | None = None,
              xacro: bool = False) -> BuildResult:
     """Generate (or reuse) the build of ``robot`` in ``out``/<robot> (default generated/)."""
+    from .arguments import build_arguments
+    build_arguments("generator.generate", robot, base, tip, out, inertia_check, package_paths,
+                    force=force, verbose=verbose, xacro=xacro)
     t0 = time.perf_counter()
     from . import robots
     package_paths, xacro = robots.effective_source_options(package_paths, xacro)

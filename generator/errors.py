@@ -37,3 +37,10 @@ class UnknownRobotError(GeneratorError, LookupError):
 
 class BuildError(GeneratorError, RuntimeError):
     """Generating or compiling code failed (e.g. gcc missing or failing)."""
+
+
+class ArgumentError(GeneratorError, TypeError, ValueError):
+    """An argument of a public function has the wrong type or value (e.g. ``out=5``, ``out=""``).
+
+    The message names the function and the argument and says what is valid. It is a TypeError
+    and a ValueError too, so callers that catch either keep working."""

@@ -49,6 +49,38 @@ class DataError(ParameterError):
     """Identification data with the wrong shape, non-finite values or too little excitation."""
 
 
+# Upper bounds of the counts that size identification (as the command line's excite options).
+HARMONICS_MAX = 1000
+SAMPLES_MAX = 10 ** 7
+ITERATIONS_MAX = 10 ** 6
+WINDOW_MAX = 10 ** 4
+
+
+def count(value: object, field: str, low: int = 1, high: int = SAMPLES_MAX) -> int:
+    """``value`` as an int when it is a whole number in [low, high] (an int, or a float or NumPy
+    scalar with an integral value: 5.0 from an NPZ is 5); 2.7, nan, True, text or arrays are a
+    DataError naming ``field``, never truncated or cast."""
+    if isinstance(value, np.ndarray) and value.shape == ():
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise DataError(f"{field}: expected a whole number >= {low:,} and <= {high:,}, got "
+                        f"{type(value).__name__} {value!r:.40}")
+    if not (np.isfinite(value) and float(value) == int(value) and low <= int(value) <= high):
+        raise DataError(f"{field}: expected a whole number >= {low:,} and <= {high:,}, got {value!r:.40}")
+    return int(value)
+
+
+def positive_number(value: object, field: str) -> float:
+    """``value`` as a float when it is a real number, finite and > 0; else a DataError naming
+    ``field`` (text, True, complex or arrays are not cast)."""
+    if isinstance(value, np.ndarray) and value.shape == ():
+        value = value[()]
+    if (isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating))
+            or not (np.isfinite(value) and value > 0)):
+        raise DataError(f"{field}: expected a finite number > 0, got {value!r:.40}")
+    return float(value)
+
+
 @dataclass(frozen=True)
 class IdentificationModel:
     """What identification needs of a chain: its base parameters and base regressor."""
@@ -105,6 +137,7 @@ def savitzky_golay(t: np.ndarray, q: np.ndarray, window: int = 21, order: int = 
     samples.
     """
     t, q = np.asarray(t, dtype=float), np.asarray(q, dtype=float)
+    window, order = count(window, "window", 1, WINDOW_MAX), count(order, "order", 0, 20)
     if window % 2 != 1 or window <= order + 1:
         raise DataError(f"Savitzky-Golay window must be odd and > order + 1 = {order + 1}, got {window}")
     if t.shape[0] < window:
@@ -129,8 +162,8 @@ def periodic_fit(t: np.ndarray, q: np.ndarray, period: float, harmonics: int
     harmonics of 1 / period [Hz] (module docstring); t (N,) [s] need not be uniform but must
     cover at least one period (N samples of mean step h cover N h)."""
     t, q = np.asarray(t, dtype=float), np.asarray(q, dtype=float)
-    if not (np.isfinite(period) and period > 0) or int(harmonics) != harmonics or harmonics < 1:
-        raise DataError(f"periodic fit: need period > 0 [s] and harmonics >= 1, got {period}, {harmonics}")
+    period = positive_number(period, "period")
+    harmonics = count(harmonics, "harmonics", 1, HARMONICS_MAX)
     N = t.shape[0]
     if N <= 2 * harmonics + 1:
         raise DataError(f"periodic fit: {N} samples for {2 * harmonics + 1} coefficients per joint")
@@ -138,7 +171,7 @@ def periodic_fit(t: np.ndarray, q: np.ndarray, period: float, harmonics: int
     if span < period * (1 - 1e-9):
         raise DataError(f"periodic fit: the data cover {span:.6g} s, less than one period "
                         f"{period:g} s")
-    wl = 2 * np.pi / period * np.arange(1, int(harmonics) + 1)
+    wl = 2 * np.pi / period * np.arange(1, harmonics + 1)
     S, C = np.sin(np.outer(t, wl)), np.cos(np.outer(t, wl))
     coef, *_ = np.linalg.lstsq(np.column_stack([np.ones_like(t), S, C]), q, rcond=None)
     L = wl.size
@@ -158,9 +191,13 @@ def _check_data(model: IdentificationModel, t, q, qd, qdd, tau):
             out[name] = None
             continue
         try:
-            a = np.asarray(value, dtype=float)
+            raw = np.asarray(value)
         except (TypeError, ValueError):
             raise DataError(f"{name}: not an array of numbers") from None
+        if raw.dtype.kind not in "iuf":     # datetime, text, bool, complex, objects: never cast
+            raise DataError(f"{name}: expected real numbers ({'seconds' if name == 't' else 'floats'}), "
+                            f"got an array of {raw.dtype}")
+        a = raw.astype(float)
         shape = (a.shape[0],) if name == "t" else (a.shape[0] if a.ndim else 0, n)
         if a.ndim != len(shape) or a.shape != shape:
             want = "(N,)" if name == "t" else f"(N, {n}): one column per joint {list(model.chain.joint_names)}"
@@ -198,7 +235,7 @@ def prepare_data(model: IdentificationModel, t, q, qd=None, qdd=None, tau=None, 
         raise DataError("give both qd and qdd, or neither (then they are estimated from q)")
     d = _check_data(model, t, q, qd, qdd, tau)
     if qd is None and period is not None:
-        qf, qdf, qddf = periodic_fit(d["t"], d["q"], float(period), int(harmonics))
+        qf, qdf, qddf = periodic_fit(d["t"], d["q"], period, harmonics)
         d.update(q=qf, qd=qdf, qdd=qddf)
     elif qd is None:
         t2, qf, qdf, qddf = savitzky_golay(d["t"], d["q"], window, order)
@@ -385,9 +422,11 @@ def excitation(model: IdentificationModel | Chain, period: float = 10.0, harmoni
     """
     if isinstance(model, Chain):
         model = identification_model(model)
-    if not (period > 0 and np.isfinite(period)) or harmonics < 1 or samples < 2:
-        raise DataError(f"excitation: need period > 0, harmonics >= 1 and samples >= 2, got "
-                        f"{period}, {harmonics}, {samples}")
+    period = positive_number(period, "period")
+    harmonics = count(harmonics, "harmonics", 1, HARMONICS_MAX)
+    samples = count(samples, "samples", 2, SAMPLES_MAX)
+    iterations = count(iterations, "iterations", 0, ITERATIONS_MAX)
+    seed = count(seed, "seed", 0, 2 ** 63 - 1)
     chain, n = model.chain, model.chain.n
     limits = excitation_limits(chain, acceleration_limit, velocity_limit)
     vmax, amax = limits.velocity, limits.acceleration

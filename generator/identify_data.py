@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .description import Chain
-from .identify import DataError
+from .identify import HARMONICS_MAX, DataError, count, positive_number
 
 QUANTITIES = ("q", "qd", "qdd", "tau")
 
@@ -52,6 +52,14 @@ class MotionData:
 def _columns(chain: Chain, quantity: str) -> list[tuple[str, str]]:
     """(index name, joint name) of each joint's column of one quantity."""
     return [(f"{quantity}{i + 1}", f"{quantity}_{name}") for i, name in enumerate(chain.joint_names)]
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def read_csv(path: Path, chain: Chain) -> MotionData:
@@ -78,7 +86,9 @@ def read_csv(path: Path, chain: Chain) -> MotionData:
         try:
             data[k] = [float(c) for c in cells]
         except ValueError:
-            raise DataError(f"{path}: line {k + 2}: not a number in {row[:80]!r}") from None
+            c, cell = next((c, cell) for c, cell in enumerate(cells) if not _is_number(cell))
+            raise DataError(f"{path}: line {k + 2}, column {names[c]!r:.40}: expected a number"
+                            f"{' (seconds)' if c == 0 else ''}, got {cell.strip()!r:.40}") from None
     used = {"t"}
     arrays: dict[str, np.ndarray | None] = {}
     for qty in QUANTITIES:
@@ -144,8 +154,9 @@ def _npz_arrays(path: Path) -> dict[str, np.ndarray]:
                     else:
                         raise refuse(f"array {name!r:.60}: .npy format {version} is not read "
                                      "(numpy.save writes 1.0 or 2.0)")
-                if dtype.kind not in "biuf" or dtype.hasobject:
-                    raise refuse(f"array {name!r:.60} holds {dtype}, expected real numbers")
+                if dtype.kind not in "iuf" or dtype.hasobject:     # not datetime, text, bool
+                    raise refuse(f"array {name!r:.60} holds {dtype}, expected real numbers"
+                                 f"{' (seconds)' if name == 't' else ''}")
                 nbytes = int(np.prod(shape, dtype=object)) * dtype.itemsize
                 if nbytes > NPZ_MAX_BYTES:
                     raise refuse(f"array {name!r:.60} declares shape {shape} ({nbytes:,} bytes); "
@@ -174,10 +185,15 @@ def read_npz(path: Path, chain: Chain) -> MotionData:
         raise DataError(f"{path}: a periodic excitation needs both 'period' and 'harmonics' "
                         "(or its coefficients 'a', shape (n, harmonics))")
     if period is not None:
+        for name, value in (("period", period), ("harmonics", harmonics)):
+            if np.ndim(value) and np.size(value) != 1:
+                raise DataError(f"{path}: '{name}' must be a scalar, got an array of shape "
+                                f"{np.shape(value)}")
         try:
-            period, harmonics = float(period), int(harmonics)
-        except (TypeError, ValueError):
-            raise DataError(f"{path}: 'period' and 'harmonics' must be scalars") from None
+            period = positive_number(np.reshape(period, ())[()], "period")
+            harmonics = count(np.reshape(harmonics, ())[()], "harmonics", 1, HARMONICS_MAX)
+        except DataError as exc:
+            raise DataError(f"{path}: {exc} (of the periodic excitation)") from None
     return MotionData(arrays["t"], arrays["q"], arrays.get("qd"), arrays.get("qdd"), arrays["tau"],
                       str(path), period, harmonics)
 

@@ -134,14 +134,24 @@ def experiment(robot: str = "sawyer", perturbation: Perturbation = Perturbation(
     """
     from .regressor import regressor_functions
     from .robots import read, resolve
-    from .identify import identification_model
+    from .identify import SAMPLES_MAX, DataError, count, identification_model, positive_number
+    period, dt = positive_number(period, "period"), positive_number(dt, "dt")
+    periods = count(periods, "periods", 1, SAMPLES_MAX)
+    if periods * period / dt > SAMPLES_MAX:
+        raise DataError(f"periods * period / dt: {periods} periods of {period:g} s sampled every "
+                        f"{dt:g} s are {periods * period / dt:.3g} samples; at most {SAMPLES_MAX:,}")
+    for name, value in (("torque_noise", torque_noise), ("position_noise", position_noise)):
+        if value != 0:
+            positive_number(value, name)
+    noise_seed = count(noise_seed, "noise_seed", 0, 2 ** 63 - 1)
+    perturbation_seed = count(perturbation.seed, "perturbation.seed", 0, 2 ** 63 - 1)
     chain = read(robot)
     folder = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix=f"identify-{chain.name}-"))
     F = regressor_functions(chain)
     model = identification_model(chain, friction=True, functions=F)
     true = perturbed(chain, perturbation)
     exc = excitation(model, period=period, harmonics=harmonics, samples=samples,
-                     iterations=iterations, seed=perturbation.seed)
+                     iterations=iterations, seed=perturbation_seed)
     t = np.arange(0.0, periods * period, dt)
     q, qd, qdd = exc.sample(t)
     tau_true = _torques(true, q, qd, qdd)

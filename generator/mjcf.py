@@ -61,9 +61,38 @@ def compile_model(path: Path):
         raise DescriptionError(path, None, f"MuJoCo cannot compile this MJCF file: {text:.400}") from None
 
 
-def _name(model, kind: str, i: int) -> str:
-    obj = model.body(i) if kind == "body" else model.joint(i)
-    return obj.name or f"{kind}{i}"
+def _names(model, kind: str) -> list[str]:
+    """The name of every body (kind "body") or joint ("joint") by id. An unnamed one gets
+    ``<kind><id>``, or, when the file itself uses that name, ``<kind><id>_unnamed`` (then
+    ``_unnamed2``, ...): unique, and the same on every read of the file."""
+    count = model.nbody if kind == "body" else model.njnt
+    given = [(model.body(i) if kind == "body" else model.joint(i)).name for i in range(count)]
+    taken = {name for name in given if name}
+    out = []
+    for i, name in enumerate(given):
+        if not name:
+            name, k = f"{kind}{i}", 1
+            while name in taken:
+                name = f"{kind}{i}_unnamed{k if k > 1 else ''}"
+                k += 1
+            taken.add(name)
+        out.append(name)
+    return out
+
+
+def body_names(model) -> list[str]:
+    """Every body's name by id (world first), unnamed bodies named as in _names."""
+    return _names(model, "body")
+
+
+def joint_names(model) -> list[str]:
+    """Every joint's name by id, unnamed joints named as in _names."""
+    return _names(model, "joint")
+
+
+def joint_type(model, j: int) -> str:
+    """MuJoCo's type of joint j: "free", "ball", "slide" or "hinge"."""
+    return ("free", "ball", "slide", "hinge")[int(model.jnt_type[j])]
 
 
 def _quat_matrix(quat) -> np.ndarray:
@@ -145,9 +174,9 @@ def _effort(model, j: int) -> float:
     return effort
 
 
-def _select(model, src: Path, base: str | None, tip: str | None) -> list[int]:
-    """Body ids on the path from base (first) to tip (last)."""
-    names = {_name(model, "body", b): b for b in range(model.nbody)}
+def _select(model, src: Path, base: str | None, tip: str | None, bodies: list[str]) -> list[int]:
+    """Body ids on the path from base (first) to tip (last); bodies: body_names(model)."""
+    names = {name: b for b, name in enumerate(bodies)}
     children: dict[int, list[int]] = {b: [] for b in range(model.nbody)}
     for b in range(1, model.nbody):
         children[int(model.body_parentid[b])].append(b)
@@ -162,7 +191,7 @@ def _select(model, src: Path, base: str | None, tip: str | None) -> list[int]:
             cur = stack.pop()
             stack.extend(children[cur])
             if not children[cur]:
-                leaves.append(_name(model, "body", cur))
+                leaves.append(bodies[cur])
         if len(leaves) != 1:
             raise DescriptionError(src, "tip", f"several leaf bodies below {base!r}: "
                                    f"{', '.join(sorted(leaves))}; choose one with --tip / 'tip:'")
@@ -180,9 +209,10 @@ def _select(model, src: Path, base: str | None, tip: str | None) -> list[int]:
     return [b0] + path[::-1]
 
 
-def _chain_joints(model, src: Path, path: list[int]):
+def _chain_joints(model, src: Path, path: list[int], bodies: list[str]):
     """Chain joints, the body each moves, and the tool steps, walking the path base -> tip."""
     mujoco = _mujoco()
+    jnames = joint_names(model)
     hinge, slide = int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)
     joints: list[Joint] = []
     owners: list[tuple[int, bool]] = []        # (body, last joint of that body)
@@ -192,7 +222,7 @@ def _chain_joints(model, src: Path, path: list[int]):
         pending = pending + matrix_steps(_pose(model.body_pos[b], model.body_quat[b]))
         first, count = int(model.body_jntadr[b]), int(model.body_jntnum[b])
         for j in range(first, first + count):
-            jname = _name(model, "joint", j)
+            jname = jnames[j]
             jtype = int(model.jnt_type[j])
             if jtype not in (hinge, slide):
                 kind = "free" if jtype == int(mujoco.mjtJoint.mjJNT_FREE) else "ball"
@@ -224,7 +254,7 @@ def _chain_joints(model, src: Path, path: list[int]):
             pending = ()
     if not joints:
         raise DescriptionError(src, "tip", f"no hinge or slide joint between "
-                               f"{_name(model, 'body', path[0])!r} and {_name(model, 'body', path[-1])!r}")
+                               f"{bodies[path[0]]!r} and {bodies[path[-1]]!r}")
     return joints, owners, pending, springs
 
 
@@ -243,7 +273,8 @@ def _checked_joint(joint: Joint, k: int, src: Path) -> Joint:
     return joint
 
 
-def _link_inertials(model, src: Path, owners: list[tuple[int, bool]], mode: str) -> list[Inertial]:
+def _link_inertials(model, src: Path, owners: list[tuple[int, bool]], mode: str,
+                    bodies: list[str]) -> list[Inertial]:
     """Each chain body with the subtree hanging from it (cut at the next chain body), merged."""
     children: dict[int, list[int]] = {b: [] for b in range(model.nbody)}
     for b in range(1, model.nbody):
@@ -259,7 +290,7 @@ def _link_inertials(model, src: Path, owners: list[tuple[int, bool]], mode: str)
             cur, T = stack.pop()
             inertial = _inertial(model, cur)
             if inertial.mass > 0 or np.any(inertial.tensor()):
-                parts.append((T, check_inertial(inertial, src, f"body[{_name(model, 'body', cur)}]"
+                parts.append((T, check_inertial(inertial, src, f"body[{bodies[cur]}]"
                                                 "/inertial", mode)))
             for c in children[cur]:
                 if c not in chain_bodies:
@@ -293,10 +324,11 @@ def chain_from_mjcf(path: Path, name: str, base: str | None = None, tip: str | N
     mujoco = _mujoco()
     src = Path(path)
     model = compile_model(src)
-    path_bodies = _select(model, src, base, tip)
-    joints, owners, tool, springs = _chain_joints(model, src, path_bodies)
-    inertials = _link_inertials(model, src, owners, inertia_check)
-    link_names = [_name(model, "body", b) if last else f"{_name(model, 'body', b)}.{joints[k].name}"
+    bodies = body_names(model)
+    path_bodies = _select(model, src, base, tip, bodies)
+    joints, owners, tool, springs = _chain_joints(model, src, path_bodies, bodies)
+    inertials = _link_inertials(model, src, owners, inertia_check, bodies)
+    link_names = [bodies[b] if last else f"{bodies[b]}.{joints[k].name}"
                   for k, (b, last) in enumerate(owners)]
     info = [("source", f"MJCF {src.name}, compiled by mujoco {mujoco.__version__}; joints off "
              "the chain frozen at qpos0")]
@@ -304,7 +336,7 @@ def chain_from_mjcf(path: Path, name: str, base: str | None = None, tip: str | N
         info.append(("ignored", f"joint springs (stiffness) of {', '.join(springs)}"))
     joints = [_checked_joint(j, k, src) for k, j in enumerate(joints)]
     for b in path_bodies:
-        element_name(_name(model, "body", b), src, f"body[{b}]@name", "body")
+        element_name(bodies[b], src, f"body[{b}]@name", "body")
     for k, steps in [(k, j.origin) for k, j in enumerate(joints)] + [(len(joints), tool)]:
         for step in steps:
             if step.kind[0] == "t":
@@ -315,10 +347,11 @@ def chain_from_mjcf(path: Path, name: str, base: str | None = None, tip: str | N
         gravity = gravity_vector(list(_gravity(model, path_bodies[0])), src, "option@gravity")
     chain = Chain(name=name, kind="urdf", joints=tuple(joints), links=tuple(inertials),
                   tool=tool, gravity=gravity,
-                  base_link=_name(model, "body", path_bodies[0]),
-                  tip_link=_name(model, "body", path_bodies[-1]), link_names=tuple(link_names),
+                  base_link=bodies[path_bodies[0]],
+                  tip_link=bodies[path_bodies[-1]], link_names=tuple(link_names),
                   source=str(src), info=tuple(info))
     return check_chain(chain)
 
 
-__all__ = ["chain_from_mjcf", "compile_model", "OptionalDependencyError"]
+__all__ = ["chain_from_mjcf", "compile_model", "body_names", "joint_names", "joint_type",
+           "OptionalDependencyError"]

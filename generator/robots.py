@@ -81,26 +81,37 @@ def _info(data: dict[str, Any], path: Path) -> tuple[tuple[str, str], ...]:
     return tuple(out)
 
 
-def _refuse_aliases(root: yaml.Node) -> None:
-    """ComposerError at the first node reached twice: an alias (*name) of an anchored node.
+# Nesting of mappings and lists a description may use (a DH joint's inertia sits at depth 4).
+# Deeper documents are refused before they are constructed: PyYAML builds values, and the
+# messages print them, recursively (a list nested 999 deep was a RecursionError).
+YAML_DEPTH_MAX = 32
 
-    The walk visits each node once, so an alias bomb (aliases of aliases) costs no more than
-    its text; a self-referencing anchor is reached twice as well.
+
+def _refuse_aliases(root: yaml.Node) -> None:
+    """ComposerError at the first node reached twice: an alias (*name) of an anchored node, or
+    at the first node nested deeper than YAML_DEPTH_MAX.
+
+    The walk visits each node once, without recursion, so an alias bomb (aliases of aliases)
+    costs no more than its text; a self-referencing anchor is reached twice as well.
     """
     seen: set[int] = set()
-    stack = [root]
+    stack = [(root, 0)]
     while stack:
-        node = stack.pop()
+        node, depth = stack.pop()
         if id(node) in seen:
             raise yaml.composer.ComposerError(
                 None, None, "YAML aliases (*name) are not allowed in robot descriptions, and the "
                 "value anchored here is used again by one", node.start_mark)
         seen.add(id(node))
+        if depth > YAML_DEPTH_MAX:
+            raise yaml.composer.ComposerError(
+                None, None, f"mappings and lists nested more than {YAML_DEPTH_MAX} levels deep; "
+                "a robot description needs a handful", node.start_mark)
         if isinstance(node, yaml.MappingNode):
             for key, value in node.value:
-                stack.extend((key, value))
+                stack.extend(((key, depth + 1), (value, depth + 1)))
         elif isinstance(node, yaml.SequenceNode):
-            stack.extend(node.value)
+            stack.extend((item, depth + 1) for item in node.value)
 
 
 class _DescriptionLoader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):  # type: ignore[misc]

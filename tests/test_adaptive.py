@@ -134,3 +134,30 @@ def test_track_and_experiment_commands(tmp_path):
     for name in ("adaptation.png", "metrics.json", "series.npz"):
         assert (tmp_path / "a" / name).is_file()
     assert adaptation_main(["planar2", "--adaptation", "1,2", "--out", str(tmp_path / "b")]) == 2
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--rate", "1e9"], "--rate: must be > 0 and <= 10000, got 1e9"),
+    (["--rate", "0"], "--rate: must be > 0"),
+    (["--rate", "nan"], "--rate: must be > 0"),
+    (["--payload", "-1"], "--payload: must be >= 0 and <= 10000"),
+    (["--payload", "1e300"], "--payload: must be >= 0 and <= 10000"),
+    (["--payload", "heavy"], "--payload: expected a number")])
+def test_adaptation_options_are_bounded(argv, message, capsys):
+    """--rate 1e9 asked for 149 GiB of per-tick arrays (a NumPy MemoryError traceback), --payload
+    was unbounded: both are bounded numbers now, a one-line usage error naming the option before
+    any robot is loaded."""
+    with pytest.raises(SystemExit) as info:
+        adaptation_main(["planar2", *argv])
+    assert info.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_identified_experiment_options_are_checked(capsys):
+    """An unknown trajectory was found only after the identification experiment had run, and a
+    negative seed reached NumPy: both are usage errors up front."""
+    from controllers.experiments.identified import main as identified_main
+    for argv, message in ((["--trajectory", "spiral"], "--trajectory: invalid choice"),
+                          (["--seed", "-3"], "--seed: must be a whole number >= 0")):
+        with pytest.raises(SystemExit) as info:
+            identified_main(["planar2", *argv])
+        assert info.value.code == 2 and message in capsys.readouterr().err

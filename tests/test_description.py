@@ -252,7 +252,11 @@ def test_validator_mass_matrix_and_gravity_match_the_reference(robot):
     (["check", "planar2", "--samples", "99999999999999999999"], "--samples: must be a whole number >= 1 and <= 100,000"),
     (["excite", "planar2", "--samples", "100000000000000"], "--samples: must be a whole number >= 1 and <= 10,000,000"),
     (["excite", "planar2", "--harmonics", "100000000"], "--harmonics: must be a whole number >= 1 and <= 1,000"),
-    (["check", "planar2", "--samples", "x"], "--samples: expected a whole number")])
+    (["check", "planar2", "--samples", "x"], "--samples: expected a whole number"),
+    (["excite", "planar2", "--iterations", "1000000000"], "--iterations: must be a whole number >= 0 and <= 100,000"),
+    (["check", "planar2", "--seed", "x"], "--seed: expected a whole number"),
+    (["mpc", "planar2", "--dt", "nan"], "--dt: must be > 0 and finite"),
+    (["trajopt", "planar2", "--intervals", "0"], "--intervals: must be a whole number >= 1 and <= 1,000,000")])
 def test_cli_counts_are_bounded(argv, message, capsys):
     """Counts that size a run (random states, samples, harmonics) have an upper bound: 10^20
     states ran without end and 10^14 samples asked for hundreds of TiB."""

@@ -295,12 +295,14 @@ def test_gain_options_are_checked(models, tmp_path, capsys):
     (["servo", "planar2", "--camera-rate", "nan"], "--camera-rate: must be > 0"),
     (["servo", "planar2", "--camera-rate", "-5"], "--camera-rate: must be > 0"),
     (["track", "planar2", "--rate", "1e12"], "--rate: must be > 0 and <= 100000"),
-    (["track", "planar2", "--substeps", "100000000"], "--substeps: must be >= 1 and <= 1000"),
+    (["track", "planar2", "--substeps", "100000000"], "--substeps: must be a whole number >= 1 and <= 1,000"),
     (["track", "planar2", "--substeps", "2.5"], "--substeps: expected a whole number"),
     (["track", "planar2", "--payload", "1e300"], "--payload: must be >= 0 and <= 10000"),
     (["track", "planar2", "--model-error", "1.5"], "--model-error: must be >= 0 and <= 0.9"),
     (["compare", "planar2", "--q-noise", "inf"], "--q-noise: must be >= 0"),
-    (["track", "planar2", "--command-delay", "-1"], "--command-delay: must be >= 0")])
+    (["track", "planar2", "--command-delay", "-1"], "--command-delay: must be a whole number >= 0"),
+    (["track", "planar2", "--seed", "-1"], "--seed: must be a whole number >= 0"),
+    (["track", "planar2", "--seed", "0.5"], "--seed: expected a whole number")])
 def test_simulation_options_out_of_range_are_usage_errors(argv, message, capsys):
     """A rate of 0 divided by zero, nan reached int(), 1e12 asked for terabytes: each option of
     the simulated arm is a bounded number, and a value outside is argparse's one-line error."""

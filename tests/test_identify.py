@@ -3,6 +3,7 @@ project's numeric inverse dynamics of that chain (not the regressor), plus noise
 
 from __future__ import annotations
 
+import re
 from functools import lru_cache
 
 import numpy as np
@@ -158,7 +159,37 @@ def test_periodic_fit_in_least_squares_and_errors():
     assert np.all(np.abs(res.values - expected) <= 5 * res.std)
     with pytest.raises(DataError, match="less than one period"):
         periodic_fit(t[:100], q[:100], exc.period, 4)
-    with pytest.raises(DataError, match="harmonics >= 1"):
+    with pytest.raises(DataError, match="harmonics: expected a whole number >= 1"):
         periodic_fit(t, q, exc.period, 0)
     with pytest.raises(DataError, match="both period and harmonics"):
         least_squares(model, t, q, tau=tau, period=exc.period)
+
+
+def test_non_numeric_arrays_and_non_integer_counts_are_refused():
+    """least_squares cast a datetime64 t to days and text to floats without a word, and
+    excitation(harmonics=2.7) failed inside NumPy's reshape: each is a DataError naming the field."""
+    from generator.identify import periodic_fit
+    chain, model, true, exc = setup("planar2")
+    t, q, qd, qdd, tau = simulate(true, exc)
+    stamps = np.datetime64("2024-01-01") + np.arange(len(t)).astype("timedelta64[ms]")
+    for bad, message in ((stamps, "t: expected real numbers (seconds), got an array of datetime64"),
+                         (t.astype(str), "t: expected real numbers (seconds), got an array of <U"),
+                         (t + 0j, "t: expected real numbers (seconds), got an array of complex")):
+        with pytest.raises(DataError, match=re.escape(message)):
+            least_squares(model, bad, q, qd, qdd, tau)
+    with pytest.raises(DataError, match=re.escape("tau: expected real numbers (floats), got an array of <U")):
+        least_squares(model, t, q, qd, qdd, tau.astype(str))
+    for kwargs, message in ((dict(harmonics=2.7), "harmonics: expected a whole number >= 1 and <= 1,000, got 2.7"),
+                            (dict(harmonics=True), "harmonics: expected a whole number"),
+                            (dict(samples=10 ** 12), "samples: expected a whole number >= 2"),
+                            (dict(samples="200"), "samples: expected a whole number"),
+                            (dict(iterations=-1), "iterations: expected a whole number >= 0"),
+                            (dict(period=float("nan")), "period: expected a finite number > 0")):
+        with pytest.raises(DataError, match=re.escape(message)):
+            excitation(model, **kwargs)
+    with pytest.raises(DataError, match="harmonics: expected a whole number >= 1 and <= 1,000, got 2.7"):
+        least_squares(model, t, q, tau=tau, period=exc.period, harmonics=2.7)
+    with pytest.raises(DataError, match="harmonics: expected a whole number"):
+        periodic_fit(t, q, exc.period, 1e12)
+    with pytest.raises(DataError, match="window: expected a whole number"):
+        savitzky_golay(t, q, window=21.5)

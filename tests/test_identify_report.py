@@ -107,7 +107,7 @@ def test_data_files(tmp_path):
              ("t,q1,q2,tau1,tau2,foo\n0,1,2,3,4,5\n", "unknown columns foo"),
              ("time,q1\n", "header starting with 't'"),
              ("t,q1,q2,tau1,tau2\n0,1,2,3\n", "line 2 has 4 values"),
-             ("t,q1,q2,tau1,tau2\n0,1,x,3,4\n", "line 2: not a number"),
+             ("t,q1,q2,tau1,tau2\n0,1,x,3,4\n", "line 2, column 'q2': expected a number, got 'x'"),
              ("t,q1,q2\n0,1,2\n", "no tau columns")]
     for text, message in cases:
         bad.write_text(text)
@@ -117,6 +117,36 @@ def test_data_files(tmp_path):
     np.savez(tmp_path / "d.npz", t=t, q=q)
     with pytest.raises(DataError, match="arrays tau are missing"):
         read_data(tmp_path / "d.npz", chain)
+
+
+def test_non_numeric_time_and_counts_are_refused(tmp_path):
+    """A datetime64 or text time column, a bool array, and a periodic excitation's harmonics of
+    2.7 (truncated to 2), -1, 1e12, inf (an OverflowError traceback) or nan, or a period of 'x':
+    each a DataError naming the file and the field, nothing cast or truncated."""
+    chain = generator.read("planar2")
+    t = np.linspace(0.0, 1.0, 11)
+    q, tau = np.zeros((11, 2)), np.ones((11, 2))
+    stamps = np.datetime64("2024-01-01T00:00:00") + np.arange(11).astype("timedelta64[s]")
+    arrays = {"datetime": ({"t": stamps}, "array 't' holds datetime64"),
+              "text": ({"t": t.astype(str)}, "array 't' holds <U"),
+              "bool": ({"t": t > 0.5}, "array 't' holds bool"),
+              "harm27": ({"period": 1.0, "harmonics": 2.7}, "harmonics: expected a whole number >= 1"),
+              "harm_neg": ({"period": 1.0, "harmonics": -1}, "harmonics: expected a whole number >= 1"),
+              "harm_huge": ({"period": 1.0, "harmonics": 10 ** 12}, "harmonics: expected a whole number"),
+              "harm_inf": ({"period": 1.0, "harmonics": np.inf}, "harmonics: expected a whole number"),
+              "harm_nan": ({"period": 1.0, "harmonics": np.nan}, "harmonics: expected a whole number"),
+              "harm_vec": ({"period": 1.0, "harmonics": [2, 3]}, "'harmonics' must be a scalar"),
+              "period_neg": ({"period": -1.0, "harmonics": 2}, "period: expected a finite number > 0")}
+    for name, (changes, message) in arrays.items():
+        path = tmp_path / f"{name}.npz"
+        np.savez(path, **{"t": t, "q": q, "tau": tau, **changes})
+        with pytest.raises(DataError, match=re.escape(message)) as err:
+            read_data(path, chain)
+        assert str(err.value).startswith(str(path))
+    csv = tmp_path / "stamped.csv"
+    csv.write_text("t,q1,q2,tau1,tau2\n2024-01-01T00:00:00,0,0,1,1\n")
+    with pytest.raises(DataError, match=r"line 2, column 't': expected a number \(seconds\), got '2024"):
+        read_data(csv, chain)
 
 
 def _npy_header(shape) -> bytes:

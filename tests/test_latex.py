@@ -304,3 +304,35 @@ def test_derive_is_untouched_by_printing():
     dyn = derive(read("planar2"), symbolic=True)
     names = {s.name for s in dyn.M.free_symbols}
     assert all("\\" not in nm and "{" not in nm for nm in names)
+
+
+def test_tex_text_is_ascii_that_pdflatex_sets():
+    """CJK and emoji stopped pdflatex ("Unicode character not set up for use with LaTeX"):
+    text outside ASCII is written as accent commands or as its code point, never raw."""
+    from generator.latex.tables import tex_text
+    assert tex_text("肘关节🤖") == "[U+8098][U+5173][U+8282][U+1F916]"
+    assert tex_text("Zürich naïve Łódź") == r'Z\"{u}rich na\"{\i}ve \L{}\'{o}d\'{z}'
+    assert tex_text("a_b & 50%\ttab") == r"a\_b \& 50\% tab"
+    assert tex_text("x\u200by\x07") == "x y "                   # format and control characters
+    assert tex_text("".join(map(chr, range(0x20, 0x3000, 7)))).isascii()
+
+
+@needs_pdflatex
+def test_document_with_cjk_and_emoji_names_compiles(tmp_path):
+    """Joint names and the source text in CJK and emoji: the .tex is ASCII and pdflatex makes
+    the PDF (before: pdflatex failed on the first such character and no PDF was written)."""
+    path = tmp_path / "arm.yaml"
+    path.write_text('name: arm\nconvention: standard\nsource: "来源 🤖, Zürich"\njoints:\n'
+                    '  - {name: "肘关节🤖", a: 0.5, alpha: 0, d: 0, inertial: {mass: 1, com: [-0.2, 0, 0],'
+                    ' inertia: {ixx: 0.01, iyy: 0.02, izz: 0.02}}}\n', encoding="utf-8")
+    tex, pdf = latex.write_document(str(path), out=tmp_path / "out")
+    text = tex.read_text(encoding="utf-8")
+    assert text.isascii() and "[U+8098][U+5173][U+8282][U+1F916]" in text and r'Z\"{u}rich' in text
+    assert pdf is not None and pdf.is_file()
+
+
+def test_write_document_checks_its_arguments(tmp_path):
+    with pytest.raises(generator.ArgumentError, match="write_document: out must not be empty"):
+        latex.write_document("planar2", out="")
+    with pytest.raises(generator.ArgumentError, match="write_document: symbolic must be True or False"):
+        latex.write_document("planar2", out=tmp_path, symbolic="yes")

@@ -18,7 +18,7 @@ for layer, modules in enumerate([
     # 0 description: reading and validating robot files; shared light helpers
     ["errors", "escape", "locate", "transforms", "description", "dh", "urdf", "robots", "validate",
      "machine", "joint_law", "functions", "arith", "xacro_input", "mjcf", "urdf_writer",
-     "parameters"],
+     "parameters", "argtypes", "arguments"],
     # 1 derivation (SymPy)
     ["program", "recursions", "derive"],
     # 2 emission (CasADi, templates, compiler)
@@ -39,7 +39,7 @@ for layer, modules in enumerate([
 # Modules whose module-level imports must not pull in the generator's heavy machinery.
 LIGHT = {"errors", "escape", "locate", "transforms", "description", "dh", "urdf", "robots", "validate",
          "machine", "joint_law", "functions", "arith", "manifest", "build", "model",
-         "__init__", "toolchain", "forked"}
+         "__init__", "toolchain", "forked", "argtypes", "arguments"}
 HEAVY = {"sympy", "casadi", "jinja2", "mujoco", "xacro", "scipy", "matplotlib"}
 
 
@@ -108,7 +108,8 @@ def test_light_modules_import_nothing_heavy_at_module_level(name: str):
 
 def test_controllers_use_only_the_public_generator_api():
     public = {"generator", "generator.errors", "generator.joint_law", "generator.functions",
-              "generator.model", "generator.identify_experiment"}   # the last: a documented experiment
+              "generator.model", "generator.identify_experiment",   # a documented experiment
+              "generator.argtypes"}   # the command line's bounded numbers, shared with cli.py
     for path in sorted((ROOT / "controllers").rglob("*.py")):
         for target, _ in _imports(path):
             if target.startswith("generator"):

@@ -175,3 +175,41 @@ def test_mjcf_values_held_to_the_urdf_bounds(kwargs, field, message, tmp_path):
     with pytest.raises(DescriptionError, match=f"one.xml: {field}.*{message}"):
         chain_from_mjcf(path, "one")
     assert chain_from_mjcf(_one_joint(tmp_path), "one").joints[0].name == "j1"
+
+
+UNNAMED = """<mujoco>
+  <worldbody>
+    <body name="body2" pos="0 0 0.1">
+      <joint name="a" type="hinge" axis="0 0 1"/>
+      <geom type="capsule" size="0.02" fromto="0 0 0 0.2 0 0" mass="1"/>
+      <body pos="0.2 0 0">
+        <joint type="hinge" axis="0 1 0"/>
+        <geom type="capsule" size="0.02" fromto="0 0 0 0.2 0 0" mass="1"/>
+        <body name="joint1_unnamed" pos="0.2 0 0">
+          <joint name="joint1" type="hinge" axis="0 1 0"/>
+          <geom type="sphere" size="0.02" mass="0.5"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+
+
+def test_unnamed_bodies_and_joints_get_unique_fallback_names(tmp_path):
+    """The unnamed body 2 was called body2 like the file's own body2 (id 1), and --tip body2 cut
+    the chain at the unnamed one (two joints instead of one); the unnamed joint 1 was called
+    joint1 like the file's joint1. Fallback names now avoid every name the file uses, and are
+    the same on every read."""
+    from generator.mjcf import body_names, compile_model, joint_names
+    path = tmp_path / "unnamed.xml"
+    path.write_text(UNNAMED)
+    model = compile_model(path)
+    assert body_names(model) == ["world", "body2", "body2_unnamed", "joint1_unnamed"]
+    assert joint_names(model) == ["a", "joint1_unnamed", "joint1"]   # own namespace
+    assert joint_names(compile_model(path)) == joint_names(model)          # deterministic
+    first = chain_from_mjcf(path, "unnamed", tip="body2")
+    assert first.joint_names == ("a",) and first.tip_link == "body2"
+    whole = chain_from_mjcf(path, "unnamed")
+    assert whole.joint_names == ("a", "joint1_unnamed", "joint1")
+    assert whole.link_names == ("body2", "body2_unnamed", "joint1_unnamed")

@@ -30,6 +30,8 @@ from .poses import home_configuration
 from .registry import Gains, make_reference, make_trajectory
 from .tracking import TrackingRun, run_tracking
 
+RATE_MAX = 1e4      # [Hz] the command line's --rate (main)
+
 __all__ = ["AdaptationRun", "run_adaptation", "error_summary", "plot_adaptation", "main"]
 
 
@@ -145,6 +147,8 @@ def plot_adaptation(run: AdaptationRun, path: Path) -> Path:
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line: ROBOT [--trajectory NAME] [--payload KG] [--rate HZ] [--plant builtin|mujoco]
     [--kp LAMBDA] [--kv K] [--adaptation G] [--out DIR]; returns the exit status."""
+    from generator.argtypes import number
+
     from ..commands import _numbers
     from ..simulation import PLANTS
     from .registry import TRAJECTORIES
@@ -152,8 +156,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m controllers.experiments.adaptation", description=__doc__.split("\n")[0])
     p.add_argument("robot", help="robot name or description file, e.g. sawyer")
     p.add_argument("--trajectory", default="circle", choices=list(TRAJECTORIES))
-    p.add_argument("--payload", type=float, default=1.0, help="unmodelled tip payload [kg] (default 1)")
-    p.add_argument("--rate", type=float, default=1000.0, help="control rate [Hz] (default 1000)")
+    p.add_argument("--payload", type=number(0, 1e4), default=1.0, help="unmodelled tip payload [kg] (default 1)")
+    # The run keeps one estimate of every parameter per tick (and a regressor call each): at most
+    # 10 kHz keeps a 10 s trajectory at 10^5 ticks, tens of MB for a 7-joint arm.
+    p.add_argument("--rate", type=number(0, RATE_MAX, above=True), default=1000.0,
+                   help=f"control rate [Hz] (default 1000, at most {RATE_MAX:g})")
     p.add_argument("--plant", choices=PLANTS, default="builtin", help="the simulated arm (default builtin)")
     p.add_argument("--kp", help="Lambda [1/s] (default 20)")
     p.add_argument("--kv", help="K_D rate [1/s], K_D = k M(q0) (default 20)")

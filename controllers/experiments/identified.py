@@ -96,12 +96,15 @@ def plot(loop: IdentifiedLoop, path: Path) -> Path:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from generator.argtypes import seed
+
+    from .registry import TRAJECTORIES
     p = argparse.ArgumentParser(prog="python -m controllers.experiments.identified",
                                 description=__doc__.split("\n")[0])
     p.add_argument("robot", help="the nominal robot (a name or description file)")
-    p.add_argument("--trajectory", default="circle")
+    p.add_argument("--trajectory", default="circle", choices=list(TRAJECTORIES))
     p.add_argument("--out", default=None, help="output folder (default out/<robot>/identified)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the perturbation")
+    p.add_argument("--seed", type=seed(), default=0, help="seed of the perturbation")
     args = p.parse_args(argv)
     from generator.identify_experiment import Perturbation, experiment
     out = Path(args.out or Path("out") / Path(args.robot).stem / "identified")

@@ -54,7 +54,10 @@ def export(robot: str | Path, out: str | Path, base: str | None = None, tip: str
     robot: a name in robots/ or a description path; base, tip: URDF chain choice;
     build_out: the folder of builds (as ``out`` of generate); verbose: print build progress.
     """
+    from ..arguments import folder, path_text
     from ..build import generate
+    path_text(out, "export", "out")
+    folder(build_out, "export", "build_out")
     result = generate(robot, base=base, tip=tip, out=build_out, verbose=verbose)
     return export_build(result.folder, out, description=Path(result.chain.source))
 

@@ -4,6 +4,7 @@ elementary steps, and plain text escaped for LaTeX."""
 from __future__ import annotations
 
 import math
+import unicodedata
 from typing import Iterable, Sequence
 
 import numpy as np
@@ -137,8 +138,38 @@ def parameter_table(values: dict[sp.Symbol, float], per_row: int = 4) -> list[st
     return [" & ".join(cells[k:k + per_row]) for k in range(0, len(cells), per_row)]
 
 
+_TEX_SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
+                "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}",
+                "^": r"\textasciicircum{}"}
+# Accents pdflatex sets on any letter (NFD combining mark -> accent command), and letters that
+# are commands of their own. Other characters outside ASCII are written as their code point.
+_TEX_ACCENTS = {"\u0300": "`", "\u0301": "'", "\u0302": "^", "\u0303": "~", "\u0304": "=",
+                "\u0306": "u", "\u0307": ".", "\u0308": '"', "\u030a": "r", "\u030b": "H",
+                "\u030c": "v", "\u0327": "c"}
+_TEX_LETTERS = {"ß": r"\ss{}", "æ": r"\ae{}", "Æ": r"\AE{}", "œ": r"\oe{}", "Œ": r"\OE{}",
+                "ø": r"\o{}", "Ø": r"\O{}", "ł": r"\l{}", "Ł": r"\L{}", "å": r"\aa{}",
+                "Å": r"\AA{}"}
+
+
+def _tex_char(ch: str) -> str:
+    """One character outside printable ASCII as text pdflatex sets with its default fonts: an
+    accented Latin letter with its accent command, else ``[U+XXXX]`` (CJK, emoji, ...: pdflatex
+    has no glyph for them, and an unset character stops it)."""
+    if ch in _TEX_LETTERS:
+        return _TEX_LETTERS[ch]
+    base, *marks = unicodedata.normalize("NFD", ch)
+    if " " < base <= "~" and base.isalpha() and marks and all(m in _TEX_ACCENTS for m in marks):
+        out = base if base not in "ij" else "\\" + base   # dotless i, j under an accent
+        for mark in marks:
+            out = f"\\{_TEX_ACCENTS[mark]}{{{out}}}"
+        return out
+    if unicodedata.category(ch)[0] in "CZ":                  # control, format, separators
+        return " "
+    return f"[U+{ord(ch):04X}]"
+
+
 def tex_text(text: str) -> str:
-    """Plain text for LaTeX (escapes the special characters)."""
-    reps = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
-            "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}"}
-    return "".join(reps.get(ch, ch) for ch in text)
+    """Plain text for LaTeX: the special characters escaped, and every character outside
+    printable ASCII written so that pdflatex sets it (_tex_char); the result is ASCII."""
+    return "".join(_TEX_SPECIAL.get(ch, ch) if " " <= ch <= "~" or ch == "\n" else _tex_char(ch)
+                   for ch in text)

@@ -29,8 +29,11 @@ def write_document(robot: str, out: str | Path | None = None, symbolic: bool = F
     BuildError with the end of its log and leaves no PDF behind. base_parameters: add the
     section of the base parameters (render.document).
     """
+    from ..arguments import build_arguments
     from ..build import folder_name, generated_dir
     from ..robots import read
+    build_arguments("write_document", robot, base, tip, out, symbolic=symbolic,
+                    base_parameters=base_parameters)
     say = progress or (lambda message: None)
     chain = read(robot, base, tip)
     say(f"latex: deriving {chain.name} ({'symbolic' if symbolic else 'numeric'} parameters)")
