@@ -1,8 +1,9 @@
 """Generation benchmark (issue 2 targets): for each robot, a fresh `generate` in a subprocess.
 
 Prints per robot: wall time of each stage (the two halves of the dynamics run at once, and
-compilation overlaps them) and in all (including C compilation), peak memory of the generating
-process and its compilers (max RSS), and arithmetic operations of M, C, G (separately and fused in
+compilation overlaps them) and in all (including C compilation), peak memory (the largest resident
+set of any one process of the build: the generating process, its second derivation process,
+which shares most of its pages by fork, or a compiler), and arithmetic operations of M, C, G (separately and fused in
 one function), against the targets for a 7-joint arm: whole generate < 60 s, < 2 GB, M + C + G
 <= 10,000 operations. Reference figures from the issue (same machine class): a naive SymPy
 Lagrangian 843 s and ~57,000 operations; SymPyBotics (symbolic parameters) ~22 s, M ~1,400 and

@@ -245,7 +245,8 @@ def _compile_command(robot: str, folder: Path, unit: str,
 
 
 def start_compiles(robot: str, folder: Path, units: list[str],
-                   python_includes: list[str] | None = None) -> toolchain.Batch:
+                   python_includes: list[str] | None = None,
+                   tokens: toolchain.Tokens | None = None) -> toolchain.Batch:
     """Compile the translation units <unit>.c of ``folder`` in the background (Batch.wait).
 
     The longest first, so that the last compiler to finish started early: the extension first
@@ -254,7 +255,7 @@ def start_compiles(robot: str, folder: Path, units: list[str],
     commands = [_compile_command(robot, folder, unit, python_includes) for unit in units]
     commands.sort(key=lambda cmd: (Path(cmd[-1]).stem != f"{robot}_pyext",
                                    -os.path.getsize(cmd[-1])))
-    return toolchain.start_all(commands, robot)
+    return toolchain.start_all(commands, robot, tokens)
 
 
 def link_libraries(robot: str, folder: Path, functions: list[str],
@@ -363,6 +364,8 @@ class Staging:
         self.folder = Path(tempfile.mkdtemp(prefix=f".tmp-{target.name}-", dir=target.parent))
         (self.folder / "casadi").mkdir()
         self._batches: list[toolchain.Batch] = []
+        # one token pipe for the build's batches: jobs() compilers at once in all, not per batch
+        self._tokens = toolchain.Tokens(toolchain.jobs())
         self._compiling: set[str] = set()
         self._compile_start: float | None = None
 
@@ -387,12 +390,13 @@ class Staging:
         if self._compile_start is None:
             self._compile_start = time.perf_counter()
         self._compiling.update(units)
-        self._batches.append(start_compiles(robot, self.folder, units, includes))
+        self._batches.append(start_compiles(robot, self.folder, units, includes, self._tokens))
 
     def abort(self) -> None:
         for batch in self._batches:
             batch.cancel()
         self._batches = []
+        self._tokens.close()
         shutil.rmtree(self.folder, ignore_errors=True)
 
     def finish(self, chain: Chain, specs: dict[str, FunctionSpec], key: dict[str, Any],
@@ -449,6 +453,7 @@ class Staging:
         for batch in self._batches:
             batch.wait()
         self._batches = []
+        self._tokens.close()
         link_libraries(robot, tmp, units, extension["file"] if extension else None)
         assert self._compile_start is not None
         timings["compile"] = time.perf_counter() - self._compile_start

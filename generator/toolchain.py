@@ -186,6 +186,25 @@ def run_all(commands: list[list[str]], what: str) -> None:
     start_all(commands, what).wait()
 
 
+class Tokens:
+    """A token pipe holding ``count`` bytes, shared by the batches of one build (Batch
+    ``tokens=``): however many batches run at once, together they run at most ``count``
+    compilers (each takes a byte to start one and gives it back when it ends; _reaper.py).
+    :meth:`close` when the batches are done."""
+
+    def __init__(self, count: int) -> None:
+        self.read, self.write = os.pipe()
+        os.write(self.write, b"+" * max(1, count))
+
+    def close(self) -> None:
+        for fd in (self.read, self.write):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+        self.read = self.write = -1
+
+
 class Batch:
     """Compiler commands running in the background (:func:`start_all`): :meth:`wait` returns
     when they are done (BuildError with the first failure's output), :meth:`cancel` kills them.
@@ -194,7 +213,7 @@ class Batch:
     reaper when the thread that started it ends); a helper thread only feeds it the commands and
     collects its output, so that this thread goes on deriving meanwhile."""
 
-    def __init__(self, commands: list[list[str]], what: str) -> None:
+    def __init__(self, commands: list[list[str]], what: str, tokens: Tokens | None = None) -> None:
         self.commands, self.what = commands, what
         self._reaper: subprocess.Popen | None = None
         self._thread: threading.Thread | None = None
@@ -203,9 +222,13 @@ class Batch:
             return
         cmd = [sys.executable, "-I", "-S", str(_REAPER), str(os.getpid()), str(jobs()),
                str(COMPILE_TIMEOUT_S)]
+        fds: tuple[int, ...] = ()
+        if tokens is not None:
+            fds = (tokens.read, tokens.write)
+            cmd += [str(fd) for fd in fds]
         try:
             self._reaper = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                            stderr=subprocess.PIPE, text=True)
+                                            stderr=subprocess.PIPE, text=True, pass_fds=fds)
         except OSError as exc:
             raise BuildError(f"compiling {what}: {exc}") from None
         self._thread = threading.Thread(target=self._talk, args=(json.dumps(commands),),
@@ -256,6 +279,8 @@ class Batch:
             thread.join(10)
 
 
-def start_all(commands: list[list[str]], what: str) -> Batch:
-    """Start compiler commands in the background, jobs() at a time, largest first (run_all)."""
-    return Batch(commands, what)
+def start_all(commands: list[list[str]], what: str, tokens: Tokens | None = None) -> Batch:
+    """Start compiler commands in the background, jobs() at a time, largest first (run_all);
+    with ``tokens``, at most as many at a time as the token pipe holds, counted over every
+    batch that shares it."""
+    return Batch(commands, what, tokens)

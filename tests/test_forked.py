@@ -45,10 +45,14 @@ def test_the_call_runs_in_another_process_and_returns_its_value():
 def test_errors_cross_with_their_class_and_message(fork: bool):
     with pytest.raises(UnknownRobotError, match="no robot called x"):
         forked.start(_raises, UnknownRobotError("no robot called x"), fork=fork).result()
-    # a class whose constructor takes other arguments than its message keeps the message
-    with pytest.raises(GeneratorError, match=r"arm\.yaml: joints\[0\]: bad"):
+    # a class whose constructor takes other arguments than its message keeps its class, its
+    # message and its attributes (and so stays a ValueError for callers that catch that)
+    with pytest.raises(ValueError, match=r"arm\.yaml: joints\[0\]: bad") as caught:
         forked.start(_raises, DescriptionError("arm.yaml", "joints[0]", "bad"),
                      fork=fork).result()
+    assert type(caught.value) is DescriptionError
+    assert (caught.value.source, caught.value.field, caught.value.problem) == (
+        "arm.yaml", "joints[0]", "bad")
 
 
 @needs_fork
@@ -185,3 +189,42 @@ def test_a_program_that_ignores_sigchld_still_gets_the_result():
     finally:
         signal.signal(signal.SIGCHLD, previous)
     assert value == 3 and pid != os.getpid()
+
+
+def _sleep_then(seconds: float, path: str) -> None:
+    time.sleep(seconds)
+    Path(path).write_text("the child finished")
+
+
+@needs_fork
+def test_an_interrupt_while_waiting_for_the_result_kills_the_child_at_once(tmp_path: Path):
+    # A KeyboardInterrupt (or any error) in the parent while it reads the child's result must not
+    # wait for the child to finish its work, nor leave it running.
+    marker = tmp_path / "finished"
+    call = forked.start(_sleep_then, 3.0, str(marker))
+    pid = call._pid
+    previous = signal.signal(signal.SIGALRM, lambda *a: (_ for _ in ()).throw(KeyboardInterrupt))
+    signal.setitimer(signal.ITIMER_REAL, 0.3)
+    t = time.perf_counter()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            call.result()
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+    assert time.perf_counter() - t < 2.0
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)               # killed and reaped
+    time.sleep(3.2)
+    assert not marker.exists()
+    call.cancel()                      # nothing left to cancel: no error, no stray close
+
+
+def _kill_self() -> None:
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+@needs_fork
+def test_a_child_killed_without_a_word_is_named_in_the_error():
+    with pytest.raises(BuildError, match=r"0 bytes received; killed by SIGKILL \(out of memory"):
+        forked.start(_kill_self).result()

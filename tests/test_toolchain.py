@@ -64,3 +64,34 @@ def test_a_command_past_the_timeout_is_killed(tmp_path: Path, monkeypatch):
     with pytest.raises(BuildError, match="timed out after 0.5 s"):
         toolchain.run_all([[PY, "-c", "import time; time.sleep(30)"]], "test")
     assert time.monotonic() - t < 20
+
+
+def _interval(log: Path, name: str, seconds: float) -> list[str]:
+    """A command that appends its start and end times to ``log``."""
+    return [PY, "-c", (f"import time; f = open({str(log)!r}, 'a'); t = time.monotonic()\n"
+                       f"time.sleep({seconds})\n"
+                       f"f.write('{name} %r %r\\n' % (t, time.monotonic())); f.close()")]
+
+
+@pytest.mark.parametrize("count", [1, 2])
+def test_batches_sharing_a_token_pipe_run_no_more_commands_at_once_than_it_holds(
+        tmp_path: Path, monkeypatch, count: int):
+    # Three batches at once, each allowed two jobs: the shared pipe holds the total to `count`.
+    monkeypatch.setenv("ROBOTGEN_JOBS", "2")
+    log = tmp_path / "log"
+    tokens = toolchain.Tokens(count)
+    try:
+        batches = [toolchain.start_all([_interval(log, f"b{b}c{c}", 0.25) for c in range(2)],
+                                       "test", tokens) for b in range(3)]
+        for batch in batches:
+            batch.wait()
+    finally:
+        tokens.close()
+    spans = [tuple(map(float, line.split()[1:])) for line in log.read_text().splitlines()]
+    assert len(spans) == 6
+    events = sorted([(start, 1) for start, _ in spans] + [(end, -1) for _, end in spans])
+    running = peak = 0
+    for _, step in events:
+        running += step
+        peak = max(peak, running)
+    assert peak == count
