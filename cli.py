@@ -24,8 +24,17 @@ from typing import Sequence
 from generator.argtypes import number, seed, whole
 
 PROG = "robot-dyngen"
-POSITIVE = whole(1, 10 ** 6)        # counts: steps, intervals, iterations
 POSITIVE_FLOAT = number(0, above=True)   # durations, radii, tolerances: finite and > 0
+# Optimal control sizes: the NLP holds every shooting interval's states, controls and RK4
+# graph at once, so its size and IPOPT's time grow with them; these bounds keep a mistyped
+# value from building a problem of millions of intervals (minutes of graph building and GBs).
+HORIZON = whole(1, 1000)             # mpc --horizon: receding-horizon steps
+INTERVALS = whole(1, 1000)           # trajopt --intervals: shooting intervals
+CLOSED_LOOP_STEPS = whole(1, 100_000)  # mpc --steps: one NLP solve each
+SOLVER_ITERATIONS = whole(1, 100_000)  # IPOPT max_iter
+STEP_S = number(0, 1.0, above=True)       # mpc --dt: control period [s]
+MOVE_S = number(0, 1000.0, above=True)    # trajopt --duration [s]
+TOLERANCE = number(0, 1.0, above=True)    # IPOPT tol
 
 
 def _robot_args(p: argparse.ArgumentParser, out_help: str) -> None:
@@ -268,16 +277,18 @@ def _optimal_control_parsers(sub: argparse._SubParsersAction) -> None:
                        "velocity and joint limits from the model, warm-started; run in closed loop on the "
                        "simulated arm. Writes mpc_*.png and metrics.json (tip error [mm], solve time [ms]).")
     _robot_args(m, builds)
-    m.add_argument("--horizon", type=POSITIVE, default=20, help="horizon steps (default 20)")
-    m.add_argument("--dt", type=POSITIVE_FLOAT, default=0.02, help="step and control period [s] (default 0.02)")
-    m.add_argument("--steps", type=POSITIVE, default=100, help="closed-loop steps (default 100)")
+    m.add_argument("--horizon", type=HORIZON, default=20, help="horizon steps, 1-1000 (default 20)")
+    m.add_argument("--dt", type=STEP_S, default=0.02,
+                   help="step and control period [s], at most 1 (default 0.02)")
+    m.add_argument("--steps", type=CLOSED_LOOP_STEPS, default=100,
+                   help="closed-loop steps, at most 100,000 (default 100)")
     m.add_argument("--radius", type=POSITIVE_FLOAT, default=0.1, help="circle radius [m] (default 0.1)")
     m.add_argument("--provider", choices=("graph", "compiled"), default="graph",
                    help="dynamics: graph (CasADi AD on the serialized graph) or compiled (step_rk4 "
                         "and its Jacobians from the build, where it has them)")
     m.add_argument("--jit", action="store_true", help="compile the NLP with CasADi's code generator and gcc")
-    m.add_argument("--max-iter", type=POSITIVE, default=100, help="IPOPT max_iter (default 100)")
-    m.add_argument("--tol", type=POSITIVE_FLOAT, default=1e-6, help="IPOPT tol (default 1e-6)")
+    m.add_argument("--max-iter", type=SOLVER_ITERATIONS, default=100, help="IPOPT max_iter (default 100)")
+    m.add_argument("--tol", type=TOLERANCE, default=1e-6, help="IPOPT tol, at most 1 (default 1e-6)")
     m.set_defaults(func=cmd_mpc)
     t = sub.add_parser("trajopt", help="optimise a rest-to-rest move (min-torque or min-time) and check it",
                        description="Direct multiple shooting with the same dynamics as mpc; the optimised "
@@ -286,8 +297,9 @@ def _optimal_control_parsers(sub: argparse._SubParsersAction) -> None:
     _robot_args(t, builds)
     t.add_argument("--mode", choices=("min-torque", "min-time"), default="min-torque",
                    help="objective (default min-torque)")
-    t.add_argument("--intervals", type=POSITIVE, default=40, help="shooting intervals (default 40)")
-    t.add_argument("--duration", type=POSITIVE_FLOAT, default=1.0,
+    t.add_argument("--intervals", type=INTERVALS, default=40,
+                   help="shooting intervals, 1-1000 (default 40)")
+    t.add_argument("--duration", type=MOVE_S, default=1.0,
                    help="move time [s] (min-torque) or its initial guess (min-time) (default 1)")
     t.add_argument("--provider", choices=("graph", "compiled"), default="graph", help="as for mpc")
     t.add_argument("--jit", action="store_true", help="as for mpc")

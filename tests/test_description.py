@@ -255,8 +255,14 @@ def test_validator_mass_matrix_and_gravity_match_the_reference(robot):
     (["check", "planar2", "--samples", "x"], "--samples: expected a whole number"),
     (["excite", "planar2", "--iterations", "1000000000"], "--iterations: must be a whole number >= 0 and <= 100,000"),
     (["check", "planar2", "--seed", "x"], "--seed: expected a whole number"),
-    (["mpc", "planar2", "--dt", "nan"], "--dt: must be > 0 and finite"),
-    (["trajopt", "planar2", "--intervals", "0"], "--intervals: must be a whole number >= 1 and <= 1,000,000")])
+    (["mpc", "planar2", "--dt", "nan"], "--dt: must be > 0 and <= 1"),
+    (["trajopt", "planar2", "--intervals", "0"], "--intervals: must be a whole number >= 1 and <= 1,000"),
+    (["trajopt", "planar2", "--intervals", "1000000"], "--intervals: must be a whole number >= 1 and <= 1,000"),
+    (["trajopt", "planar2", "--duration", "1e9"], "--duration: must be > 0 and <= 1000"),
+    (["mpc", "planar2", "--horizon", "1000000"], "--horizon: must be a whole number >= 1 and <= 1,000"),
+    (["mpc", "planar2", "--steps", "1000000"], "--steps: must be a whole number >= 1 and <= 100,000"),
+    (["mpc", "planar2", "--dt", "10"], "--dt: must be > 0 and <= 1"),
+    (["mpc", "planar2", "--tol", "5"], "--tol: must be > 0 and <= 1")])
 def test_cli_counts_are_bounded(argv, message, capsys):
     """Counts that size a run (random states, samples, harmonics) have an upper bound: 10^20
     states ran without end and 10^14 samples asked for hundreds of TiB."""
