@@ -15,10 +15,8 @@ from __future__ import annotations
 import errno
 import fcntl
 import hashlib
-import logging
 import os
 import re
-import shutil
 import stat
 import sys
 import time
@@ -98,7 +96,11 @@ class Progress:
         self.robot, self.enabled = robot, enabled
 
     def __call__(self, message: str) -> None:
-        logging.getLogger("robot_dyngen").info("[%s] %s", self.robot, message)
+        # Only where the program has imported logging: without it no handler can exist, so the
+        # line would go nowhere, and a cached load need not pay logging's import (about 4 ms).
+        logging = sys.modules.get("logging")
+        if logging is not None:
+            logging.getLogger("robot_dyngen").info("[%s] %s", self.robot, message)
         if self.enabled:
             print(f"[{self.robot}] {message}", file=sys.stderr, flush=True)
 
@@ -136,6 +138,7 @@ def remove_stale_folders(root: Path, name: str) -> list[Path]:
     for pattern in (f".tmp-{name}-*", f".old-{name}-*"):
         for path in root.glob(pattern):
             if path.is_dir() and not path.is_symlink():
+                import shutil
                 shutil.rmtree(path, ignore_errors=True)
                 removed.append(path)
     return removed

@@ -3,7 +3,6 @@ XML parser): a cached ``generator.load`` needs only this to decide whether a bui
 
 from __future__ import annotations
 
-import difflib
 import os
 from pathlib import Path
 
@@ -50,6 +49,7 @@ def resolve(robot: str | Path) -> Path:
     if candidate.is_file():
         return candidate
     known = available()
+    import difflib           # only for an unknown name's suggestions
     close = difflib.get_close_matches(text, known, n=3, cutoff=0.6)
     hint = f"did you mean {' or '.join(repr(c) for c in close)}? " if close else ""
     names = ", ".join(known) or "(none)"

@@ -7,16 +7,16 @@ Cheap on purpose: :func:`tool_versions` (part of the build key, computed on ever
 
 from __future__ import annotations
 
-import json
 import os
-import platform
-import shutil
-import subprocess
 import sys
 import sysconfig
-import threading
 from functools import lru_cache
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import subprocess
+    import threading
 
 from .errors import BuildError
 from .machine import cpu_fingerprint
@@ -29,10 +29,22 @@ def compiler_name() -> str:
     return os.environ.get("CC", "gcc")
 
 
+def which(name: str) -> str | None:
+    """The executable ``name`` resolves to (shutil.which's answer for a command name or path):
+    here so that a cached load needs neither shutil nor subprocess, whose imports (bz2, lzma,
+    selectors, ...) cost milliseconds a control program's start-up need not pay."""
+    candidates = [name] if os.sep in name or (os.altsep and os.altsep in name) else [
+        os.path.join(folder or os.curdir, name) for folder in os.get_exec_path()]
+    for path in candidates:
+        if os.path.isfile(path) and os.access(path, os.X_OK):
+            return path
+    return None
+
+
 def compiler() -> str:
     """The C compiler's path; BuildError when it is missing (checked before any derivation)."""
     cc = compiler_name()
-    path = shutil.which(cc)
+    path = which(cc)
     if path is None:
         raise BuildError(f"C compiler {cc!r} not found; install gcc (apt-get install gcc) or set CC "
                          "to a C compiler")
@@ -65,7 +77,8 @@ SAFE_FLAGS = ("-fno-math-errno", "-fno-semantic-interposition")
 @lru_cache(maxsize=8)
 def _native_arch(cc: str) -> list[str]:
     """["-march=native"] if ``cc`` accepts it (probed once per process), else []."""
-    if shutil.which(cc) is None:
+    import subprocess
+    if which(cc) is None:
         return []
     try:
         proc = subprocess.run([cc, "-march=native", "-x", "c", "-E", "-o", os.devnull, os.devnull],
@@ -81,7 +94,7 @@ def compiler_identity() -> str:
     A stat instead of running ``cc --version``: a cached load must not start a subprocess. An
     upgraded compiler changes the file, so builds are redone with it.
     """
-    path = shutil.which(compiler_name())
+    path = which(compiler_name())
     if path is None:
         return "missing"
     real = os.path.realpath(path)
@@ -94,6 +107,7 @@ def compiler_identity() -> str:
 
 def compiler_version() -> str:
     """First line of ``cc --version`` (recorded in the manifest; not part of the key)."""
+    import subprocess
     try:
         out = subprocess.run([compiler(), "--version"], capture_output=True, text=True, timeout=30)
         return out.stdout.splitlines()[0] if out.stdout else "unknown"
@@ -153,6 +167,7 @@ def tool_versions() -> dict[str, str]:
     cpu so that code compiled with -march=native is rebuilt on another processor; cflags is the
     request ($ROBOTGEN_CFLAGS or "default"), the flags used are in the manifest's toolchain.
     """
+    import platform
     return {"python": platform.python_version(), "sympy": _version("sympy"),
             "casadi": _version("casadi"), "numpy": _version("numpy"), "jinja2": _version("jinja2"),
             "cc": compiler_identity(), "cflags": os.environ.get("ROBOTGEN_CFLAGS", "default"),
@@ -214,6 +229,9 @@ class Batch:
     collects its output, so that this thread goes on deriving meanwhile."""
 
     def __init__(self, commands: list[list[str]], what: str, tokens: Tokens | None = None) -> None:
+        import json
+        import subprocess
+        import threading
         self.commands, self.what = commands, what
         self._reaper: subprocess.Popen | None = None
         self._thread: threading.Thread | None = None
@@ -251,6 +269,7 @@ class Batch:
         except BaseException:
             self.cancel()
             raise
+        import json
         reaper, out, err = self._reaper, self._out, self._err
         self._reaper = self._thread = None
         try:
@@ -265,6 +284,7 @@ class Batch:
 
     def cancel(self) -> None:
         """Kill the batch (the reaper kills every compiler's process group) and wait for it."""
+        import subprocess
         reaper, thread = self._reaper, self._thread
         self._reaper = self._thread = None
         if reaper is None:

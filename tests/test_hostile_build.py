@@ -268,6 +268,20 @@ def test_cached_load_imports_no_generator_machinery(models):
     assert proc.stdout.strip() == "[]", proc.stdout
 
 
+def test_cached_load_imports_none_of_the_builds_standard_library(models):
+    """Nor for the standard-library modules only a build uses (bench/load.py: about 10 ms of a
+    fresh process's start): subprocess, shutil (bz2, lzma), logging (unless the program imported
+    it), difflib (an unknown name's suggestions)."""
+    folder = models("planar2").folder
+    code = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); import numpy, generator; "
+            f"m = generator.load('planar2', out={str(folder.parent)!r}); m.M([0.1, 0.2]); "
+            "print(sorted(k for k in ('subprocess', 'shutil', 'logging', 'difflib', 'tempfile') "
+            "if k in sys.modules))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[]", proc.stdout
+
+
 @pytest.mark.parametrize("call_path", ["extension", "ctypes"])
 def test_batch_writes_into_preallocated_outputs(models, call_path: str):
     model = Model(models("planar2").folder, call_path=call_path)
