@@ -238,7 +238,10 @@ def _compile_command(robot: str, folder: Path, unit: str,
     """The compiler command of one translation unit <unit>.c -> <unit>.o in ``folder``."""
     extra = []
     if unit == f"{robot}_pyext":
-        extra = ["-pthread", "-fvisibility=hidden", "-Wall", f"-I{folder}"]
+        # -DNDEBUG as CPython builds its own extensions: the asserts in its inline functions
+        # and macros are off, so they neither run on every call nor write the source path of
+        # the (temporary) build folder into the extension, which would differ between builds
+        extra = ["-pthread", "-fvisibility=hidden", "-DNDEBUG", "-Wall", f"-I{folder}"]
         extra += [f"-I{d}" for d in python_includes or []]
     return [toolchain.compiler(), *toolchain.cflags(), "-fPIC", *extra, "-c",
             "-o", str(folder / f"{unit}.o"), str(folder / f"{unit}.c")]

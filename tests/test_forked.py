@@ -109,6 +109,11 @@ def test_a_forked_build_is_the_same_build_as_one_in_one_process(tmp_path: Path, 
     a, b = _build_files(forked_build.folder), _build_files(single.folder)
     assert a.keys() == b.keys() and len(a) > 20
     assert [name for name in a if a[name] != b[name]] == []
+    # the compiled libraries too, byte for byte: no path of the temporary build folder in them
+    libraries = sorted(p.name for p in forked_build.folder.glob("*.so"))
+    assert len(libraries) == 2 and libraries == sorted(p.name for p in single.folder.glob("*.so"))
+    assert [name for name in libraries if (forked_build.folder / name).read_bytes()
+            != (single.folder / name).read_bytes()] == []
     assert ({k: v.operations for k, v in forked_build.manifest.functions.items()}
             == {k: v.operations for k, v in single.manifest.functions.items()})
 
