@@ -57,10 +57,13 @@ def link(value: Any, function: str, argument: str) -> str | None:
 
 
 def flag(value: Any, function: str, argument: str) -> bool:
-    """A bool (NumPy's included); 'no', 2 or None are refused rather than read as truth values."""
+    """A bool (NumPy's included) or the int 0 or 1; 'no', 2 or None are refused rather than read
+    as truth values."""
     numpy_bool = type(value).__module__ == "numpy" and type(value).__name__ in ("bool", "bool_")
-    if not isinstance(value, bool) and not numpy_bool:
-        raise ArgumentError(f"{function}: {argument} must be True or False, got {_type_name(value)}")
+    zero_one = type(value) is int and value in (0, 1)
+    if not (isinstance(value, bool) or numpy_bool or zero_one):
+        raise ArgumentError(f"{function}: {argument} must be True or False (or 1 or 0), got "
+                            f"{_type_name(value)}")
     return bool(value)
 
 

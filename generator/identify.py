@@ -65,7 +65,11 @@ def count(value: object, field: str, low: int = 1, high: int = SAMPLES_MAX) -> i
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise DataError(f"{field}: expected a whole number >= {low:,} and <= {high:,}, got "
                         f"{type(value).__name__} {value!r:.40}")
-    if not (np.isfinite(value) and float(value) == int(value) and low <= int(value) <= high):
+    if isinstance(value, (int, np.integer)):     # exact, however large (no float conversion)
+        whole = low <= int(value) <= high
+    else:
+        whole = bool(np.isfinite(value)) and float(value).is_integer() and low <= value <= high
+    if not whole:
         raise DataError(f"{field}: expected a whole number >= {low:,} and <= {high:,}, got {value!r:.40}")
     return int(value)
 
@@ -75,10 +79,26 @@ def positive_number(value: object, field: str) -> float:
     ``field`` (text, True, complex or arrays are not cast)."""
     if isinstance(value, np.ndarray) and value.shape == ():
         value = value[()]
-    if (isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating))
-            or not (np.isfinite(value) and value > 0)):
+    try:
+        number = float(value) if not isinstance(value, (bool, np.bool_)) else None
+    except (TypeError, ValueError, OverflowError):  # text, complex; an int past float's range
+        number = None
+    if (number is None or not isinstance(value, (int, float, np.integer, np.floating))
+            or not (np.isfinite(number) and number > 0)):
         raise DataError(f"{field}: expected a finite number > 0, got {value!r:.40}")
-    return float(value)
+    return number
+
+
+def real_array(value: object, field: str) -> np.ndarray:
+    """``value`` as a float array when its numbers are integers or floats; datetimes, text,
+    bools, complex numbers and objects are a DataError naming ``field``, never cast."""
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError):
+        raise DataError(f"{field}: not an array of numbers") from None
+    if raw.dtype.kind not in "iuf":
+        raise DataError(f"{field}: expected real numbers, got an array of {raw.dtype}")
+    return raw.astype(float)
 
 
 @dataclass(frozen=True)
@@ -136,7 +156,7 @@ def savitzky_golay(t: np.ndarray, q: np.ndarray, window: int = 21, order: int = 
     t: (N,) [s]; q: (N, n). Returns (t, q, qd, qdd) without the first and last window // 2
     samples.
     """
-    t, q = np.asarray(t, dtype=float), np.asarray(q, dtype=float)
+    t, q = real_array(t, "t"), real_array(q, "q")
     window, order = count(window, "window", 1, WINDOW_MAX), count(order, "order", 0, 20)
     if window % 2 != 1 or window <= order + 1:
         raise DataError(f"Savitzky-Golay window must be odd and > order + 1 = {order + 1}, got {window}")
@@ -161,7 +181,7 @@ def periodic_fit(t: np.ndarray, q: np.ndarray, period: float, harmonics: int
     """q, qd, qdd (N, n) of the least-squares fit to q of a Fourier series of ``harmonics``
     harmonics of 1 / period [Hz] (module docstring); t (N,) [s] need not be uniform but must
     cover at least one period (N samples of mean step h cover N h)."""
-    t, q = np.asarray(t, dtype=float), np.asarray(q, dtype=float)
+    t, q = real_array(t, "t"), real_array(q, "q")
     period = positive_number(period, "period")
     harmonics = count(harmonics, "harmonics", 1, HARMONICS_MAX)
     N = t.shape[0]

@@ -145,8 +145,10 @@ def experiment(robot: str = "sawyer", perturbation: Perturbation = Perturbation(
             positive_number(value, name)
     noise_seed = count(noise_seed, "noise_seed", 0, 2 ** 63 - 1)
     perturbation_seed = count(perturbation.seed, "perturbation.seed", 0, 2 ** 63 - 1)
+    from .arguments import folder as out_folder
+    given = out_folder(out, "experiment")    # None, or a non-empty path: out=5 or "" is refused
     chain = read(robot)
-    folder = Path(out) if out is not None else Path(tempfile.mkdtemp(prefix=f"identify-{chain.name}-"))
+    folder = given if given is not None else Path(tempfile.mkdtemp(prefix=f"identify-{chain.name}-"))
     F = regressor_functions(chain)
     model = identification_model(chain, friction=True, functions=F)
     true = perturbed(chain, perturbation)

@@ -257,7 +257,8 @@ def plot_predictions(ident: Identified, out: Path) -> list[Path]:
 def write_outputs(ident: Identified, source: Path, out: str | Path, data_name: str,
                   plots: bool = True) -> dict:
     """Write report.md, report.json, the figures and the identified description into ``out``."""
-    out = Path(out)
+    from .arguments import folder
+    out = folder(out, "write_outputs")
     out.mkdir(parents=True, exist_ok=True)
     description = write_description(ident, source, out, data_name)
     rep = report_data(ident, data_name, description)
@@ -274,6 +275,8 @@ def identify(robot: str | Path, data: str | Path, out: str | Path, friction: boo
 
     A DataError from the data (columns, NaN, samples, excitation) names the data file.
     """
+    from .arguments import folder
+    folder(out, "identify")                 # before the work: out=5 or "" is an ArgumentError
     from .robots import read, resolve
     chain = read(robot)
     motion = read_data(data, chain)
@@ -320,7 +323,8 @@ def plot_excitation(exc, chain: Chain, path: Path) -> Path:
 
 def write_excitation(exc, chain: Chain, out: str | Path) -> list[Path]:
     """excitation.csv, excitation.npz and excitation.png in ``out``."""
-    out = Path(out)
+    from .arguments import folder
+    out = folder(out, "write_excitation")
     out.mkdir(parents=True, exist_ok=True)
     return [exc.write(out / "excitation.csv", chain.joint_names),
             exc.write(out / "excitation.npz", chain.joint_names),

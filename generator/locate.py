@@ -33,7 +33,7 @@ def available() -> list[str]:
 
 def resolve(robot: str | Path) -> Path:
     """The description file of a robot name or path."""
-    text = str(robot)
+    text = os.fspath(robot) if isinstance(robot, os.PathLike) else str(robot)
     path = Path(text)
     if not text.isprintable() or len(text) > 4096:
         raise UnknownRobotError(f"{text!r:.200}: a robot name or path must be printable text "

@@ -114,7 +114,8 @@ def test_argtypes_messages():
     (dict(out=b"generated"), "generator.load: out must be a str or os.PathLike, got bytes"),
     (dict(out="gen\0x"), "generator.load: out contains a NUL character"),
     (dict(base=5), "generator.load: base must be a link name (str) or None, got int 5"),
-    (dict(verbose="no"), "generator.load: verbose must be True or False, got str 'no'"),
+    (dict(verbose="no"), "generator.load: verbose must be True or False (or 1 or 0), got str 'no'"),
+    (dict(verbose=2), "generator.load: verbose must be True or False (or 1 or 0), got int 2"),
     (dict(xacro="no"), "generator.load: xacro must be True or False"),
     (dict(inertia_check=1), "generator.load: inertia_check must be 'strict', 'semidefinite' or None"),
     (dict(package_paths=5), "generator.load: package_paths must be a mapping"),
@@ -154,8 +155,63 @@ def test_cli_generate_with_an_empty_out_is_one_line(tmp_path, monkeypatch, capsy
     assert list(tmp_path.iterdir()) == []
 
 
+class _PathLike:
+    """An os.PathLike that is not a pathlib.Path."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+
+    def __fspath__(self) -> str:
+        return str(self.path)
+
+
 def test_valid_arguments_still_load(planar2, tmp_path):
-    """Path objects and numpy bools are accepted (the cached build is reused)."""
+    """Path objects, str paths, other os.PathLike objects (one was an 'unknown robot'), numpy
+    bools and the ints 0 and 1 as flags are accepted (the cached build is reused)."""
     import numpy as np
-    robot = generator.load(Path(ROOT / "robots" / "planar2.yaml"), verbose=np.False_)
-    assert robot.n == planar2.n == 2
+    yaml = ROOT / "robots" / "planar2.yaml"
+    for robot, flags in ((Path(yaml), dict(verbose=np.False_)), (str(yaml), dict(verbose=0)),
+                         (_PathLike(yaml), dict(verbose=False, xacro=0)),
+                         ("planar2", dict(verbose=0, package_paths={"unused": tmp_path}))):
+        assert generator.load(robot, **flags).n == planar2.n == 2
+
+
+@pytest.mark.parametrize("call", ["identify", "write_excitation", "experiment"])
+def test_the_identification_writers_check_out_before_any_work(call, tmp_path, monkeypatch):
+    """identify(..., out="") wrote its report, figures and description into the current folder,
+    write_excitation too, and out=5 was a TypeError from pathlib."""
+    from generator import identify_experiment, identify_report
+    monkeypatch.chdir(tmp_path)
+    calls = {"identify": lambda out: identify_report.identify("planar2", tmp_path / "none.npz", out),
+             "write_excitation": lambda out: identify_report.write_excitation(None, None, out),
+             "experiment": lambda out: identify_experiment.experiment("planar2", out=out)}
+    for out, message in (("", "out must not be empty"), (5, "out must be a str or os.PathLike")):
+        with pytest.raises(ArgumentError, match=message):
+            calls[call](out)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_smoothing_functions_and_counts_cast_nothing():
+    """savitzky_golay and periodic_fit turned datetimes and text into floats; count() and
+    positive_number() raised TypeError from NumPy for ints past float's range."""
+    import numpy as np
+    from generator.identify import DataError, count, periodic_fit, positive_number, savitzky_golay
+    q = np.zeros((50, 2))
+    with pytest.raises(DataError, match=r"t: expected real numbers, got an array of datetime64"):
+        savitzky_golay(np.arange(50).astype("datetime64[s]"), q)
+    with pytest.raises(DataError, match=r"t: expected real numbers, got an array of <U"):
+        periodic_fit(np.arange(50).astype(str), q, 10.0, 3)
+    with pytest.raises(DataError, match=r"q: expected real numbers"):
+        periodic_fit(np.arange(50) * 0.1, q.astype(complex), 10.0, 3)
+    with pytest.raises(DataError, match="seed: expected a whole number"):
+        count(2 ** 70, "seed", 0, 2 ** 63 - 1)
+    assert count(2 ** 63 - 1, "seed", 0, 2 ** 63 - 1) == 2 ** 63 - 1       # exact, not via float
+    with pytest.raises(DataError, match="period: expected a finite number > 0"):
+        positive_number(10 ** 400, "period")
+    assert positive_number(np.float32(2.5), "period") == 2.5
+
+
+def test_decomposed_accents_are_the_accented_letters_in_latex():
+    """A decomposed e + U+0301 (macOS paths, copied text) printed as e[U+0301]."""
+    from generator.latex.tables import tex_text
+    assert tex_text("e\u0301cole") == tex_text("\u00e9cole") == "\\'{e}cole"

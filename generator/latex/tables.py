@@ -170,6 +170,8 @@ def _tex_char(ch: str) -> str:
 
 def tex_text(text: str) -> str:
     """Plain text for LaTeX: the special characters escaped, and every character outside
-    printable ASCII written so that pdflatex sets it (_tex_char); the result is ASCII."""
+    printable ASCII written so that pdflatex sets it (_tex_char); the result is ASCII. Text is
+    composed first (NFC), so a decomposed e + U+0301 is the accented letter, not a code point."""
+    text = unicodedata.normalize("NFC", text)
     return "".join(_TEX_SPECIAL.get(ch, ch) if " " <= ch <= "~" or ch == "\n" else _tex_char(ch)
                    for ch in text)
