@@ -280,19 +280,6 @@ def link_libraries(robot: str, folder: Path, functions: list[str],
     return lib
 
 
-def compile_library(robot: str, folder: Path, sources: list[str], extension: str | None = None,
-                    python_includes: list[str] | None = None) -> Path:
-    """Compile lib<robot>.so and, when ``extension`` names a file, the CPython extension.
-
-    ``sources``: the generated function files (<robot>_<name>.c); each is compiled once to an
-    object shared by both libraries, all of them and the two wrappers in parallel.
-    """
-    functions = [Path(s).stem for s in sources]
-    units = functions + [f"{robot}_wrap"] + ([f"{robot}_pyext"] if extension else [])
-    start_compiles(robot, folder, units, python_includes).wait()
-    return link_libraries(robot, folder, functions, extension)
-
-
 def limits(chain: Chain) -> dict[str, list[float | None]]:
     """Joint limits for the manifest (JSON has no infinity: None stands for none)."""
     out: dict[str, list[float | None]] = {}

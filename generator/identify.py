@@ -89,15 +89,17 @@ def positive_number(value: object, field: str) -> float:
     return number
 
 
-def real_array(value: object, field: str) -> np.ndarray:
+def real_array(value: object, field: str, unit: str = "") -> np.ndarray:
     """``value`` as a float array when its numbers are integers or floats; datetimes, text,
-    bools, complex numbers and objects are a DataError naming ``field``, never cast."""
+    bools, complex numbers and objects are a DataError naming ``field`` (and ``unit``, what the
+    numbers should be), never cast."""
     try:
         raw = np.asarray(value)
     except (TypeError, ValueError):
         raise DataError(f"{field}: not an array of numbers") from None
     if raw.dtype.kind not in "iuf":
-        raise DataError(f"{field}: expected real numbers, got an array of {raw.dtype}")
+        raise DataError(f"{field}: expected real numbers{f' ({unit})' if unit else ''}, got an "
+                        f"array of {raw.dtype}")
     return raw.astype(float)
 
 
@@ -210,14 +212,7 @@ def _check_data(model: IdentificationModel, t, q, qd, qdd, tau):
         if value is None:
             out[name] = None
             continue
-        try:
-            raw = np.asarray(value)
-        except (TypeError, ValueError):
-            raise DataError(f"{name}: not an array of numbers") from None
-        if raw.dtype.kind not in "iuf":     # datetime, text, bool, complex, objects: never cast
-            raise DataError(f"{name}: expected real numbers ({'seconds' if name == 't' else 'floats'}), "
-                            f"got an array of {raw.dtype}")
-        a = raw.astype(float)
+        a = real_array(value, name, "seconds" if name == "t" else "floats")
         shape = (a.shape[0],) if name == "t" else (a.shape[0] if a.ndim else 0, n)
         if a.ndim != len(shape) or a.shape != shape:
             want = "(N,)" if name == "t" else f"(N, {n}): one column per joint {list(model.chain.joint_names)}"

@@ -111,11 +111,6 @@ def render(template: str, ctx: RenderContext) -> str:
     return _ENV.get_template(template).render(**ctx.as_dict())
 
 
-def render_all(ctx: RenderContext, folder: Path, with_extension: bool) -> list[str]:
-    """Render every per-robot file into ``folder``; returns the file names written."""
-    return render_files(ctx, folder, list(RENDERED) + ([PYEXT_TEMPLATE] if with_extension else []))
-
-
 def render_files(ctx: RenderContext, folder: Path, items: list[tuple[str, str]]) -> list[str]:
     """Render the (template, file name pattern) ``items`` into ``folder``; their names."""
     written = []

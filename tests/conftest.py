@@ -6,13 +6,41 @@ exactly as users get it); tests that write elsewhere use tmp_path.
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import time
 from pathlib import Path
+from typing import Any, Callable
 
 import pytest
 
 import generator
 
 DATA = Path(__file__).resolve().parent / "data"
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def start_generate(robot: str | Path, out: Path, until: str) -> subprocess.Popen:
+    """``generator.generate(robot, out=out, verbose=True)`` in a new Python process, returned
+    once its progress has printed a line containing ``until`` (for tests that kill a build)."""
+    code = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); import generator; "
+            f"generator.generate({str(robot)!r}, out={str(out)!r}, verbose=True)")
+    proc = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.PIPE, text=True)
+    assert proc.stderr is not None
+    for line in proc.stderr:
+        if until in line:
+            break
+    return proc
+
+
+def wait_for(condition: Callable[[], Any], timeout: float, step: float = 0.02) -> Any:
+    """Poll ``condition`` until it is true or ``timeout`` seconds pass; its last value."""
+    deadline = time.monotonic() + timeout
+    value = condition()
+    while not value and time.monotonic() < deadline:
+        time.sleep(step)
+        value = condition()
+    return value
 _MODELS: dict[str, object] = {}
 
 

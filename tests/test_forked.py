@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import os
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -14,9 +13,10 @@ from pathlib import Path
 import pytest
 
 import generator
+from conftest import start_generate, wait_for
 from generator import derive, forked
 from generator.build import generate
-from generator.errors import BuildError, DescriptionError, GeneratorError, UnknownRobotError
+from generator.errors import BuildError, DescriptionError, UnknownRobotError
 
 ROOT = Path(__file__).resolve().parent.parent
 LINUX = sys.platform.startswith("linux")
@@ -163,25 +163,12 @@ def _alive(pid: int) -> bool:
 @needs_fork
 def test_killing_the_generator_kills_its_second_process(tmp_path: Path):
     out = tmp_path / "gen"
-    code = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); import generator; "
-            f"generator.generate('sawyer', out={str(out)!r}, verbose=True)")
-    proc = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.PIPE, text=True)
-    assert proc.stderr is not None
-    for line in proc.stderr:
-        if "derive kinematics" in line:
-            break
-    deadline = time.monotonic() + 30
-    children: list[int] = []
-    while not children and time.monotonic() < deadline and proc.poll() is None:
-        children = _children(proc.pid)
-        time.sleep(0.01)
-    assert children, "the second process never started"
+    proc = start_generate("sawyer", out, "derive kinematics")
+    children = wait_for(lambda: _children(proc.pid) or proc.poll() is not None, 30, 0.01)
+    assert isinstance(children, list) and children, "the second process never started"
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    deadline = time.monotonic() + 10
-    while any(map(_alive, children)) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert not any(map(_alive, children))
+    assert wait_for(lambda: not any(map(_alive, children)), 10, 0.05)
     assert not (out / "sawyer").exists()
 
 

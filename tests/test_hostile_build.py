@@ -9,7 +9,6 @@ import shutil
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +16,7 @@ import pytest
 
 import generator
 from generator.errors import BuildError, GeneratorError
+from conftest import start_generate, wait_for
 from generator.model import Model
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -171,23 +171,11 @@ def _processes_mentioning(text: str) -> list[str]:
 def test_kill_during_compilation_leaves_no_compiler_and_the_next_build_cleans_up(
         arm: Path, tmp_path: Path):
     out = tmp_path / "gen"
-    code = (f"import sys; sys.path.insert(0, {str(ROOT)!r}); import generator; "
-            f"generator.generate({str(arm)!r}, out={str(out)!r}, verbose=True)")
-    proc = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.PIPE, text=True)
-    assert proc.stderr is not None
-    for line in proc.stderr:
-        if "compiling next" in line:
-            break
-    deadline = time.monotonic() + 30
-    while not _processes_mentioning(str(out)) and time.monotonic() < deadline:
-        time.sleep(0.02)
-    assert _processes_mentioning(str(out)), "the compilers never started"
+    proc = start_generate(arm, out, "compiling next")
+    assert wait_for(lambda: _processes_mentioning(str(out)), 30), "the compilers never started"
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    deadline = time.monotonic() + 10
-    while _processes_mentioning(str(out)) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert _processes_mentioning(str(out)) == []
+    assert wait_for(lambda: _processes_mentioning(str(out)) == [], 10, 0.05)
     assert list(out.glob(".tmp-arm-*")), "the killed build should have left its temporary folder"
     result = generator.generate(arm, out=out, verbose=False)
     assert not result.reused and not list(out.glob(".tmp-arm-*"))

@@ -88,7 +88,9 @@ def test_the_cli_number_types_have_one_implementation():
     raising = []
     for path in files:
         for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.Attribute) and node.attr == "ArgumentTypeError":
+            # argparse.ArgumentTypeError, or the name imported bare (from argparse import ...)
+            if ((isinstance(node, ast.Attribute) and node.attr == "ArgumentTypeError")
+                    or (isinstance(node, ast.Name) and node.id == "ArgumentTypeError")):
                 raising.append(path.relative_to(ROOT).as_posix())
     assert sorted(set(raising)) == ["generator/argtypes.py"]
 
