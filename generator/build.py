@@ -236,19 +236,21 @@ def _build(chain: Chain, target: Path, key: dict[str, Any], request: dict[str, A
     the kinematics' functions here. Each half's functions start compiling as soon as their
     files are written, while the other half is still being derived."""
     from . import forked
-    from .casadi_functions import PART_FUNCTIONS, build_functions
-    from .derive import dynamics, kinematics
     from .emit import Staging, banner_of
-    from .functions import FUNCTIONS
     timings: dict[str, float] = {"read": time.perf_counter() - t0}
     say(f"read: {chain.kind} chain, {chain.n} joints {list(chain.joint_names)} "
         f"({timings['read']:.2f} s)")
-    t = time.perf_counter()
-    kin = kinematics(chain)
-    timings["kinematics"] = time.perf_counter() - t
-    say(f"derive kinematics: fk, J, Jdot ({timings['kinematics']:.2f} s)")
     robot, banner = chain.name, banner_of(chain, request)
     with Staging(target) as staging:
+        # the extension's machinery compiles while SymPy loads and the kinematics derive
+        staging.start_extension()
+        from .casadi_functions import PART_FUNCTIONS, build_functions
+        from .derive import dynamics, kinematics
+        from .functions import FUNCTIONS
+        t = time.perf_counter()
+        kin = kinematics(chain)
+        timings["kinematics"] = time.perf_counter() - t
+        say(f"derive kinematics: fk, J, Jdot ({timings['kinematics']:.2f} s)")
         fork = forked.can_fork(toolchain.jobs())
         joint = forked.start(_joint_half, kin, staging.folder, robot, banner, fork, fork=fork)
         try:

@@ -5,10 +5,13 @@ Writes, into a temporary folder that is moved into place only when everything su
   <robot>_wrap.c              plain entry points <robot>_<name>_eval / _batch (templates/)
   <robot>_api.h               their documented prototypes, sizes, storage order (c_api.py)
   lib<robot>.so               the two compiled (for C users and the ctypes fallback)
-  <robot>_pyext.c             CPython extension table (templates/), with robotgen_pyext.h
-  _<robot>_<tag>.so           <robot>.c and <robot>_pyext.c compiled against the Python and
-                              NumPy headers; <tag> is unique per build, so a rebuilt module is
-                              never confused with one already loaded in the same process
+  <robot>_pyext.c             CPython extension table (templates/; plain C, robotgen_table.h)
+  robotgen_pyext.c            the extension's machinery, the same for every robot (csrc/),
+                              compiled against the Python and NumPy headers first of all files,
+                              while the robot is still being derived (Staging.start_extension)
+  _<robot>_<tag>.so           the functions, <robot>_pyext.c and robotgen_pyext.c linked;
+                              <tag> is unique per build, so a rebuilt module is never confused
+                              with one already loaded in the same process
   <robot>_numpy.py            pure-NumPy module (needs no CasADi)
   casadi/<name>.casadi        serialized CasADi Functions (for optimal-control users)
   manifest.json               key, call layout, and the sha256 of every file above
@@ -25,15 +28,20 @@ import shutil
 import tempfile
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 from . import c_api, escape, manifest as manifest_mod, render, toolchain
-from .casadi_functions import FunctionSpec
 from .description import Chain
 from .manifest import FunctionEntry, Manifest
 
+if TYPE_CHECKING:         # casadi_functions imports SymPy, which the build loads later
+    from .casadi_functions import FunctionSpec
+
 CSRC = Path(__file__).resolve().parent / "csrc"
-PYEXT_HEADER = "robotgen_pyext.h"
+# The Python extension's robot-independent files (csrc/): its machinery, one translation unit
+# compiled against the Python and NumPy headers, and the plain-C declarations of the robot's table.
+PYEXT_UNIT = "robotgen_pyext"
+PYEXT_FILES = (f"{PYEXT_UNIT}.c", "robotgen_table.h")
 TRIG_HEADER = "robotgen_trig.h"
 
 
@@ -237,11 +245,12 @@ def _compile_command(robot: str, folder: Path, unit: str,
                      python_includes: list[str] | None = None) -> list[str]:
     """The compiler command of one translation unit <unit>.c -> <unit>.o in ``folder``."""
     extra = []
-    if unit == f"{robot}_pyext":
+    if unit in (f"{robot}_pyext", PYEXT_UNIT):
         # -DNDEBUG as CPython builds its own extensions: the asserts in its inline functions
         # and macros are off, so they neither run on every call nor write the source path of
         # the (temporary) build folder into the extension, which would differ between builds
         extra = ["-pthread", "-fvisibility=hidden", "-DNDEBUG", "-Wall", f"-I{folder}"]
+    if unit == PYEXT_UNIT:
         extra += [f"-I{d}" for d in python_includes or []]
     return [toolchain.compiler(), *toolchain.cflags(), "-fPIC", *extra, "-c",
             "-o", str(folder / f"{unit}.o"), str(folder / f"{unit}.c")]
@@ -252,12 +261,9 @@ def start_compiles(robot: str, folder: Path, units: list[str],
                    tokens: toolchain.Tokens | None = None) -> toolchain.Batch:
     """Compile the translation units <unit>.c of ``folder`` in the background (Batch.wait).
 
-    The longest first, so that the last compiler to finish started early: the extension first
-    (its few lines include the Python and NumPy headers, among the longest compiles, where its
-    file size would have started it last), then by file size."""
+    The longest first, by file size, so that the last compiler to finish started early."""
     commands = [_compile_command(robot, folder, unit, python_includes) for unit in units]
-    commands.sort(key=lambda cmd: (Path(cmd[-1]).stem != f"{robot}_pyext",
-                                   -os.path.getsize(cmd[-1])))
+    commands.sort(key=lambda cmd: -os.path.getsize(cmd[-1]))
     return toolchain.start_all(commands, robot, tokens)
 
 
@@ -273,7 +279,8 @@ def link_libraries(robot: str, folder: Path, functions: list[str],
               str(folder / f"{robot}_wrap.o"), "-lm"]]
     if extension:
         links.append([cc, *flags, "-shared", "-pthread", "-Wl,-Bsymbolic", "-o",
-                      str(folder / extension), *objects, str(folder / f"{robot}_pyext.o"), "-lm"])
+                      str(folder / extension), *objects, str(folder / f"{robot}_pyext.o"),
+                      str(folder / f"{PYEXT_UNIT}.o"), "-lm"])
     toolchain.run_all(links, robot)
     for path in folder.glob("*.o"):
         path.unlink(missing_ok=True)
@@ -358,6 +365,20 @@ class Staging:
         self._tokens = toolchain.Tokens(toolchain.jobs())
         self._compiling: set[str] = set()
         self._compile_start: float | None = None
+        self._extension: tuple[list[str], str | None] | None = None   # start_extension's
+
+    def start_extension(self) -> None:
+        """Copy the Python extension's robot-independent files in and start compiling its
+        machinery, unless the Python or NumPy headers are missing (the build then has no
+        extension; finish says why). Called first of all, so that this compile, as long as a
+        small robot's functions, runs while SymPy is imported and the kinematics derived, when
+        the build uses one core. Its batch has no helper thread, so a fork can follow."""
+        includes, missing = self._extension = toolchain.python_headers()
+        if missing is not None:
+            return
+        for name in PYEXT_FILES:
+            shutil.copyfile(CSRC / name, self.folder / name)
+        self._start(self.target.name, [PYEXT_UNIT], includes, timed=False)
 
     def __enter__(self) -> "Staging":
         return self
@@ -374,10 +395,14 @@ class Staging:
         units = [f"{robot}_{name}" for name in names if f"{robot}_{name}" not in self._compiling]
         self._start(robot, units)
 
-    def _start(self, robot: str, units: list[str], includes: list[str] | None = None) -> None:
+    def _start(self, robot: str, units: list[str], includes: list[str] | None = None,
+               timed: bool = True) -> None:
+        """Start compiling ``units``; ``timed``: the build's compile time (finish) runs from
+        the first such start (not from the extension machinery's, which precedes the
+        derivation)."""
         if not units:
             return
-        if self._compile_start is None:
+        if timed and self._compile_start is None:
             self._compile_start = time.perf_counter()
         self._compiling.update(units)
         self._batches.append(start_compiles(robot, self.folder, units, includes, self._tokens))
@@ -410,14 +435,16 @@ class Staging:
         sources = [f"{robot}_{name}.c" for name in names]
         c_files = sources + [f"{robot}_{name}.h" for name in names] + [
             write_header(robot, names, tmp, banner)]
-        includes, missing = toolchain.python_headers()
+        if self._extension is None:
+            self.start_extension()
+        assert self._extension is not None
+        missing = self._extension[1]
         extension: dict[str, str] | None = None
         module = tag = ""
         if missing is None:
             tag = build_tag(key, "".join((tmp / f).read_text() for f in sources))
             module, filename = extension_names(robot, tag)
             extension = {"module": module, "file": filename, "tag": tag}
-            shutil.copyfile(CSRC / PYEXT_HEADER, tmp / PYEXT_HEADER)
         else:
             say(f"emit: no Python extension ({missing}); calls from Python will use ctypes")
         # the C wrappers first, so that they compile while the NumPy module is printed
@@ -433,7 +460,7 @@ class Staging:
         files.append(f"{robot}_api.h")
         units = [f"{robot}_{name}" for name in names]
         self._start(robot, [u for u in units if u not in self._compiling]
-                    + [f"{robot}_wrap"] + ([f"{robot}_pyext"] if extension else []), includes)
+                    + [f"{robot}_wrap"] + ([f"{robot}_pyext"] if extension else []))
         ctx = render.context(chain, specs, command, robot, key["description_hash"], module, tag,
                              bodies)
         files += render.render_files(ctx, tmp, [t for t in render.RENDERED if t not in c_templates])
@@ -449,7 +476,7 @@ class Staging:
         timings["compile"] = time.perf_counter() - self._compile_start
         files.append(f"lib{robot}.so")
         if extension:
-            files += [PYEXT_HEADER, extension["file"]]
+            files += [*PYEXT_FILES, extension["file"]]
         built = f"lib{robot}.so" + (f" and {extension['file']}" if extension else "")
         say(f"compile: {built} with {' '.join(toolchain.cflags())} ({timings['compile']:.2f} s)")
         manifest = make_manifest(chain, specs, key, request, timings, derivation_size, extension,

@@ -14,15 +14,17 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import jinja2
 
 from . import escape
-from .casadi_functions import FunctionSpec
 from .description import Chain
 from .errors import BuildError
+
+if TYPE_CHECKING:         # casadi_functions imports SymPy, which a build loads later
+    from .casadi_functions import FunctionSpec
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 _IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
@@ -38,6 +40,9 @@ RENDERED: tuple[tuple[str, str], ...] = (
     ("numpy_module.py.j2", "{robot}_numpy.py"),
 )
 PYEXT_TEMPLATE = ("pyext.c.j2", "{robot}_pyext.c")
+# ROBOTGEN_MAX_IN and ROBOTGEN_MAX_OUT of csrc/robotgen_table.h (tests/test_hostile_build.py
+# reads them there)
+EXTENSION_MAX_IN, EXTENSION_MAX_OUT = 8, 16
 
 
 def banner(chain: Chain, command: str) -> str:
@@ -103,6 +108,10 @@ def context(chain: Chain, specs: dict[str, FunctionSpec], command: str, prefix: 
              "max_res": max(max(f.sz_res(), 1) for f in fs),
              "max_iw": max(f.sz_iw() for f in fs) + 1, "max_w": max(f.sz_w() for f in fs) + 1,
              "max_scratch": max(scratch, 1)}
+    if sizes["max_in"] > EXTENSION_MAX_IN or sizes["max_out"] > EXTENSION_MAX_OUT:
+        raise BuildError(f"{prefix}: a function with {sizes['max_in']} inputs and "
+                         f"{sizes['max_out']} outputs; the Python extension takes at most "
+                         f"{EXTENSION_MAX_IN} and {EXTENSION_MAX_OUT} (csrc/robotgen_table.h)")
     return RenderContext(banner(chain, command), prefix, chain.n, list(chain.joint_names),
                          description_hash, funcs, module, tag, sizes)
 

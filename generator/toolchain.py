@@ -12,11 +12,10 @@ import sys
 import sysconfig
 from functools import lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     import subprocess
-    import threading
 
 from .errors import BuildError
 from .machine import cpu_fingerprint
@@ -225,17 +224,17 @@ class Batch:
     when they are done (BuildError with the first failure's output), :meth:`cancel` kills them.
 
     The reaper is started by the calling thread, which must outlive it (the kernel signals the
-    reaper when the thread that started it ends); a helper thread only feeds it the commands and
-    collects its output, so that this thread goes on deriving meanwhile."""
+    reaper when the thread that started it ends). It reads the commands from a file and writes
+    its results into files, so no helper thread has to talk to it meanwhile: this thread goes on
+    deriving, and may fork (forked.can_fork wants no other thread)."""
 
     def __init__(self, commands: list[list[str]], what: str, tokens: Tokens | None = None) -> None:
         import json
         import subprocess
-        import threading
+        import tempfile
         self.commands, self.what = commands, what
         self._reaper: subprocess.Popen | None = None
-        self._thread: threading.Thread | None = None
-        self._out = self._err = ""
+        self._files: list[Any] = []
         if not commands:
             return
         cmd = [sys.executable, "-I", "-S", str(_REAPER), str(os.getpid()), str(jobs()),
@@ -245,38 +244,44 @@ class Batch:
             fds = (tokens.read, tokens.write)
             cmd += [str(fd) for fd in fds]
         try:
-            self._reaper = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                            stderr=subprocess.PIPE, text=True, pass_fds=fds)
+            self._files = [tempfile.TemporaryFile("w+", encoding="utf-8", errors="replace")
+                           for _ in range(3)]
+            given, out, err = self._files
+            json.dump(commands, given)
+            given.flush()
+            given.seek(0)
+            self._reaper = subprocess.Popen(cmd, stdin=given, stdout=out, stderr=err,
+                                            pass_fds=fds)
         except OSError as exc:
+            self._close()
             raise BuildError(f"compiling {what}: {exc}") from None
-        self._thread = threading.Thread(target=self._talk, args=(json.dumps(commands),),
-                                        name="robotgen-compile", daemon=True)
-        self._thread.start()
 
-    def _talk(self, text: str) -> None:
-        assert self._reaper is not None
-        try:
-            self._out, self._err = self._reaper.communicate(text)
-        except (OSError, ValueError) as exc:    # the reaper was killed meanwhile
-            self._err = str(exc)
+    def _close(self) -> None:
+        for f in self._files:
+            f.close()
+        self._files = []
 
     def wait(self) -> None:
-        if self._reaper is None or self._thread is None:
+        import json
+        reaper = self._reaper
+        if reaper is None:
             return
         try:
-            while self._thread.is_alive():
-                self._thread.join(0.05)          # short joins: Ctrl-C still interrupts
+            reaper.wait()                  # Ctrl-C interrupts it: the batch is then killed
         except BaseException:
             self.cancel()
             raise
-        import json
-        reaper, out, err = self._reaper, self._out, self._err
-        self._reaper = self._thread = None
+        self._reaper = None
+        _, out, err = self._files
+        out.seek(0)
+        err.seek(0)
+        text, problems = out.read(), err.read()
+        self._close()
         try:
-            results = json.loads(out)
+            results = json.loads(text)
         except ValueError:
             raise BuildError(f"compiling {self.what}: the compiler runner failed (exit "
-                             f"{reaper.returncode}):\n{err[-4000:]}") from None
+                             f"{reaper.returncode}):\n{problems[-4000:]}") from None
         for command, result in zip(self.commands, results):
             if result["rc"] != 0 and (result["rc"] is not None or result["err"]):
                 raise BuildError(f"compiling {self.what} failed ({' '.join(command)}):\n"
@@ -285,18 +290,17 @@ class Batch:
     def cancel(self) -> None:
         """Kill the batch (the reaper kills every compiler's process group) and wait for it."""
         import subprocess
-        reaper, thread = self._reaper, self._thread
-        self._reaper = self._thread = None
-        if reaper is None:
-            return
-        if reaper.poll() is None:
-            reaper.terminate()
-        try:
-            reaper.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            reaper.kill()
-        if thread is not None:
-            thread.join(10)
+        reaper = self._reaper
+        self._reaper = None
+        if reaper is not None:
+            if reaper.poll() is None:
+                reaper.terminate()
+            try:
+                reaper.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                reaper.kill()
+                reaper.wait()
+        self._close()
 
 
 def start_all(commands: list[list[str]], what: str, tokens: Tokens | None = None) -> Batch:

@@ -219,30 +219,69 @@ def test_extension_functions_have_signatures(models):
     assert model.C.__text_signature__ == "(q, qd)"
 
 
-def test_extension_machinery_compiles_cleanly_on_its_own(tmp_path: Path):
-    """csrc/robotgen_pyext.h with a one-function table, -Wall -Werror."""
+PROBE_TABLE = r"""
+#include "robotgen_table.h"
+/* y = 2 x (a vector), Y = [[x0, x1], [x0 + x1, w]] (a matrix, column-major), where w is the
+ * last of the work doubles the table promises (written first: a short work array would fail) */
+static int twice(const double** a, double** r, long long int* iw, double* w, int m) {
+    (void)iw; (void)m; r[0][0] = 2 * a[0][0]; r[0][1] = 2 * a[0][1]; return 0; }
+static int matrix(const double** a, double** r, long long int* iw, double* w, int m) {
+    (void)iw; (void)m; w[999] = 7.0;
+    r[0][0] = a[0][0]; r[0][1] = a[0][0] + a[0][1]; r[0][2] = a[0][1]; r[0][3] = w[999];
+    r[1][0] = -a[0][0]; return 0; }
+static const robotgen_function T[] = {
+    {"probe", "f", "twice", twice, 1, {"x"}, {2}, 1, {"y"}, {2}, {1}, {1}, "(x)"},
+    {"probe", "g", "a matrix", matrix, 1, {"x"}, {2}, 2, {"Y", "z"}, {2, 1}, {2, 1}, {0, 1}, "(x)"},
+};
+static const robotgen_module MODULE = {"probe", "probe module", "probe", 2, "tag", T, 2,
+                                       1, 2, 1, 1000, 4};
+ROBOTGEN_EXPORT struct _object* PyInit_probe(void);
+ROBOTGEN_EXPORT struct _object* PyInit_probe(void) { return robotgen_module_init(&MODULE); }
+"""
+
+
+def test_extension_machinery_builds_cleanly_on_its_own(tmp_path: Path):
+    """csrc/robotgen_pyext.c (with the Python and NumPy headers) and a two-function table (plain
+    C, no Python header) compile with -Wall -Werror and link into a module that works: sizes,
+    shapes and the work array all come from the table at run time."""
     import sysconfig
     cc = shutil.which(os.environ.get("CC", "gcc"))
     if cc is None:
         pytest.skip("no C compiler")
-    src = tmp_path / "probe.c"
-    src.write_text(
-        '#define PY_SSIZE_T_CLEAN\n#include <Python.h>\n#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION\n'
-        '#include <numpy/arrayobject.h>\ntypedef double casadi_real;\ntypedef long long casadi_int;\n'
-        '#define MAX_IN 1\n#define MAX_OUT 1\n#define MAX_ARG 1\n#define MAX_RES 1\n#define MAX_IW 1\n'
-        '#define MAX_W 1\n#define MAX_SCRATCH 1\n#define ROBOTGEN_TYPE_NAME "probe.CompiledFunction"\n'
-        '#include "robotgen_pyext.h"\n'
-        'static int twice(const casadi_real** a, casadi_real** r, casadi_int* iw, casadi_real* w, int m)'
-        ' { (void)iw; (void)w; (void)m; r[0][0] = 2 * a[0][0]; return 0; }\n'
-        'static const FunctionInfo T[] = {{"probe", "f", "twice", twice, 1, {"x"}, {1}, 1, {"y"},'
-        ' {1}, {1}, {1}, "(x)"}};\n'
-        'static struct PyModuleDef def = {PyModuleDef_HEAD_INIT, "probe", NULL, -1, NULL, NULL, NULL, NULL, NULL};\n'
-        'PyMODINIT_FUNC PyInit_probe(void) { import_array(); return robotgen_init_module(&def, T, 1, "probe", 1, "tag"); }\n')
+    csrc = ROOT / "generator" / "csrc"
+    (tmp_path / "probe_table.c").write_text(PROBE_TABLE)
     include = sysconfig.get_paths()["include"]
-    proc = subprocess.run([cc, "-fsyntax-only", "-Wall", "-Werror", "-pthread",
-                           f"-I{ROOT / 'generator' / 'csrc'}", f"-I{include}", f"-I{np.get_include()}",
-                           str(src)], capture_output=True, text=True)
+    flags = ["-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-Wno-unused-parameter", "-pthread",
+             "-fvisibility=hidden", f"-I{csrc}"]
+    machinery = [cc, *flags, f"-I{include}", f"-I{np.get_include()}", "-c",
+                 str(csrc / "robotgen_pyext.c"), "-o", str(tmp_path / "machinery.o")]
+    table = [cc, *flags, "-c", str(tmp_path / "probe_table.c"), "-o", str(tmp_path / "table.o")]
+    suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
+    link = [cc, "-shared", "-pthread", str(tmp_path / "machinery.o"), str(tmp_path / "table.o"),
+            "-o", str(tmp_path / f"probe{suffix}")]
+    for command in (machinery, table, link):
+        proc = subprocess.run(command, capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+    code = ("import sys, numpy as np; sys.path.insert(0, sys.argv[1]); import probe; "
+            "x = np.array([1.0, 2.0]); Y, z = probe.g(x); b = probe.g.batch(np.array([x, -x])); "
+            "print(probe.f(x).tolist(), Y.tolist(), z.tolist(), b.Y[1].tolist(), b.z.shape, "
+            "type(probe.f).__name__, type(probe.f).__module__, probe.N_JOINTS, probe.g.outputs)")
+    proc = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True,
+                          text=True)
     assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == (
+        "[2.0, 4.0] [[1.0, 2.0], [3.0, 7.0]] [-1.0] [[-1.0, -2.0], [-3.0, 7.0]] (2, 1) "
+        "CompiledFunction probe 2 [('Y', (2, 2)), ('z', (1, 1))]").split()
+
+
+def test_extension_capacities_agree_with_the_table_header():
+    """render.py refuses what robotgen_table.h cannot hold; the two state the same numbers."""
+    import re
+    from generator import render
+    header = (ROOT / "generator" / "csrc" / "robotgen_table.h").read_text()
+    found = dict(re.findall(r"#define ROBOTGEN_MAX_(IN|OUT) (\d+)", header))
+    assert (int(found["IN"]), int(found["OUT"])) == (render.EXTENSION_MAX_IN,
+                                                     render.EXTENSION_MAX_OUT)
 
 
 def test_cached_load_imports_no_generator_machinery(models):

@@ -1,11 +1,10 @@
-/* robotgen_pyext.h: the machinery of every robot's CPython extension (static code, shipped
- * with the generator, compiled into each build and warning-checked on its own by the tests).
+/* robotgen_pyext.c: the machinery of every robot's CPython extension (static code, shipped
+ * with the generator; a build compiles it into each extension, first of all its files, while
+ * the robot is still being derived; the tests also compile it on its own, warning-checked).
  *
- * The per-robot file (templates/pyext.c.j2) defines, before including this header:
- *   MAX_IN, MAX_OUT, MAX_ARG, MAX_RES, MAX_IW, MAX_W, MAX_SCRATCH   sizes over all functions
- *   ROBOTGEN_TYPE_NAME                                              "<module>.CompiledFunction"
- * and includes the CasADi header (casadi_real, casadi_int); after it, the FunctionInfo table and
- * PyInit_<module>, which calls robotgen_init_module().
+ * The robot's own translation unit (templates/pyext.c.j2, plain C: robotgen_table.h) holds the
+ * table of its functions and sizes, and PyInit_<module>, which calls robotgen_module_init().
+ * Nothing here depends on the robot: every size is read from the table at run time.
  *
  * Each emitted function is a callable object (vectorcall, no Python frame in between):
  *
@@ -15,12 +14,17 @@
  * A float64 C-contiguous ndarray of the right shape is read in place (fast path); anything else
  * is converted like np.asarray(x, dtype=float) first, except what that would silently corrupt
  * (complex numbers, masked arrays, non-numeric objects), which raises TypeError. Every call
- * returns new C-order arrays (never views of internal buffers). Work arrays live on the stack:
- * calls are thread-safe, and batch releases the GIL while it computes, on one thread unless
- * $ROBOTGEN_BATCH_THREADS (read at import: a number, or "auto" for one per CPU) allows more.
+ * returns new C-order arrays (never views of internal buffers). Work arrays live on the stack
+ * (sized from the table): calls are thread-safe, and batch releases the GIL while it computes,
+ * on one thread unless $ROBOTGEN_BATCH_THREADS (read at import: a number, or "auto" for one
+ * per CPU) allows more.
  */
-#ifndef ROBOTGEN_PYEXT_H
-#define ROBOTGEN_PYEXT_H
+#define PY_SSIZE_T_CLEAN /* Python.h comes first; its pyconfig.h defines _GNU_SOURCE */
+#include <Python.h>
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
+
+#include "robotgen_table.h"
 
 #include <pthread.h>
 #include <sched.h>
@@ -29,24 +33,12 @@
 #include <string.h>
 #include <unistd.h>
 
-typedef int (*casadi_fn)(const casadi_real** arg, casadi_real** res, casadi_int* iw,
-                         casadi_real* w, int mem);
+typedef double casadi_real;
+typedef long long int casadi_int;
+typedef robotgen_function FunctionInfo;
 
-typedef struct {
-    const char* robot;
-    const char* name;
-    const char* doc;
-    casadi_fn fn;
-    int n_in;
-    const char* in_names[MAX_IN];
-    npy_intp in_size[MAX_IN];
-    int n_out;
-    const char* out_names[MAX_OUT];
-    npy_intp out_rows[MAX_OUT];
-    npy_intp out_cols[MAX_OUT];
-    int out_vec[MAX_OUT];   /* 1: a vector, returned with shape (rows,) */
-    const char* text_signature;   /* e.g. "(q, qd)" */
-} FunctionInfo;
+/* The module's table (robotgen_module_init): each extension links its own copy of this file. */
+static const robotgen_module* table = NULL;
 
 
 typedef struct {
@@ -272,17 +264,20 @@ static PyObject* call_failed(const FunctionInfo* f, int status) {
 static PyObject* function_vectorcall(PyObject* self, PyObject* const* args, size_t nargsf,
                                      PyObject* kwnames) {
     const FunctionInfo* f = ((FunctionObject*)self)->info;
-    PyObject* given[MAX_IN];
-    PyArrayObject* owned[MAX_IN] = {NULL};
-    PyObject* outs[MAX_OUT] = {NULL};
-    const casadi_real* arg[MAX_ARG] = {NULL};
-    casadi_real* res[MAX_RES] = {NULL};
-    casadi_int iw[MAX_IW];
-    casadi_real w[MAX_W];
-    double scratch[MAX_SCRATCH];
+    PyObject* given[ROBOTGEN_MAX_IN];
+    PyArrayObject* owned[ROBOTGEN_MAX_IN] = {NULL};
+    PyObject* outs[ROBOTGEN_MAX_OUT] = {NULL};
+    const casadi_real* arg[table->sz_arg];
+    casadi_real* res[table->sz_res];
+    casadi_int iw[table->sz_iw];
+    casadi_real w[table->sz_w];
+    double scratch[table->sz_scratch];
     npy_intp offset = 0;
     PyObject* result = NULL;
     int i, k, status;
+
+    memset(arg, 0, sizeof(arg));
+    memset(res, 0, sizeof(res));
 
     if (collect_args(f, "", args, PyVectorcall_NARGS(nargsf), kwnames, given, NULL) < 0)
         return NULL;
@@ -329,21 +324,23 @@ static int batch_threads = 1; /* set once in PyInit */
 
 typedef struct {
     const FunctionInfo* f;
-    const double* in_data[MAX_IN];
-    double* out_data[MAX_OUT];
+    const double* in_data[ROBOTGEN_MAX_IN];
+    double* out_data[ROBOTGEN_MAX_OUT];
     npy_intp begin, end;
     int status;
 } BatchRange;
 
 static void batch_range(BatchRange* job) {
     const FunctionInfo* f = job->f;
-    const casadi_real* arg[MAX_ARG] = {NULL};
-    casadi_real* res[MAX_RES] = {NULL};
-    casadi_int iw[MAX_IW];
-    casadi_real w[MAX_W];
-    double scratch[MAX_SCRATCH];
+    const casadi_real* arg[table->sz_arg];
+    casadi_real* res[table->sz_res];
+    casadi_int iw[table->sz_iw];
+    casadi_real w[table->sz_w];
+    double scratch[table->sz_scratch];
     npy_intp s;
     int i, k, status = 0;
+    memset(arg, 0, sizeof(arg));
+    memset(res, 0, sizeof(res));
     for (s = job->begin; s < job->end && status == 0; ++s) {
         npy_intp offset = 0;
         for (i = 0; i < f->n_in; ++i) arg[i] = job->in_data[i] + s * f->in_size[i];
@@ -472,11 +469,11 @@ static int given_batch_outputs(const FunctionInfo* f, npy_intp count, PyObject* 
 static PyObject* function_batch(PyObject* self, PyObject* const* args, Py_ssize_t nargs,
                                 PyObject* kwnames) {
     const FunctionInfo* f = ((FunctionObject*)self)->info;
-    PyObject* given[MAX_IN];
-    PyArrayObject* in[MAX_IN] = {NULL};
-    PyObject* outs[MAX_OUT] = {NULL};
-    const double* in_data[MAX_IN];
-    double* out_data[MAX_OUT];
+    PyObject* given[ROBOTGEN_MAX_IN];
+    PyArrayObject* in[ROBOTGEN_MAX_IN] = {NULL};
+    PyObject* outs[ROBOTGEN_MAX_OUT] = {NULL};
+    const double* in_data[ROBOTGEN_MAX_IN];
+    double* out_data[ROBOTGEN_MAX_OUT];
     npy_intp count = -1;
     PyObject* result = NULL;
     PyObject* out = NULL;
@@ -618,7 +615,7 @@ static PyMethodDef function_methods[] = {
 
 static PyTypeObject FunctionType = {
     PyVarObject_HEAD_INIT(NULL, 0)
-    .tp_name = ROBOTGEN_TYPE_NAME,
+    .tp_name = "robotgen.CompiledFunction",   /* <module>.CompiledFunction, set at init */
     .tp_basicsize = sizeof(FunctionObject),
     .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_VECTORCALL,
     .tp_vectorcall_offset = offsetof(FunctionObject, vectorcall),
@@ -627,8 +624,6 @@ static PyTypeObject FunctionType = {
     .tp_getset = function_getset,
     .tp_methods = function_methods,
 };
-
-/* ------------------------------------------------------------------------------------------ */
 
 /* ------------------------------------------------------------------------------------------ */
 /* The module: constants and one callable per function of the table.                           */
@@ -677,30 +672,55 @@ fail:
     return NULL;
 }
 
-static PyObject* robotgen_init_module(PyModuleDef* def, const FunctionInfo* table, int count,
-                                      const char* robot, int n_joints, const char* tag) {
+static PyModuleDef module_def = {
+    PyModuleDef_HEAD_INIT, NULL, NULL, -1, NULL, NULL, NULL, NULL, NULL,
+};
+
+PyObject* robotgen_module_init(const robotgen_module* module) {
+    static char type_name[160];
+    const char* robot = module->robot;
     PyObject* m;
     int k;
+    import_array1(NULL);
+    if (module->count < 1 || module->sz_arg < 1 || module->sz_res < 1 || module->sz_iw < 1
+        || module->sz_w < 1 || module->sz_scratch < 1) {
+        PyErr_Format(PyExc_ImportError, "%s: invalid function table", module->module);
+        return NULL;
+    }
+    for (k = 0; k < module->count; ++k) {
+        const FunctionInfo* f = &module->functions[k];
+        if (f->n_in < 1 || f->n_in > ROBOTGEN_MAX_IN || f->n_in > module->sz_arg
+            || f->n_out < 1 || f->n_out > ROBOTGEN_MAX_OUT || f->n_out > module->sz_res) {
+            PyErr_Format(PyExc_ImportError, "%s: invalid table entry %s", module->module, f->name);
+            return NULL;
+        }
+    }
+    table = module;
     batch_threads = default_batch_threads();
+    PyOS_snprintf(type_name, sizeof(type_name), "%s.CompiledFunction", module->module);
+    FunctionType.tp_name = type_name;
     if (PyType_Ready(&FunctionType) < 0) return NULL;
-    m = PyModule_Create(def);
+    module_def.m_name = module->module;
+    module_def.m_doc = module->doc;
+    m = PyModule_Create(&module_def);
     if (m == NULL) return NULL;
     if (PyModule_AddStringConstant(m, "ROBOT", robot) < 0
-        || PyModule_AddIntConstant(m, "N_JOINTS", n_joints) < 0
-        || PyModule_AddStringConstant(m, "BUILD_TAG", tag) < 0
+        || PyModule_AddIntConstant(m, "N_JOINTS", module->n_joints) < 0
+        || PyModule_AddStringConstant(m, "BUILD_TAG", module->tag) < 0
         || PyModule_AddIntConstant(m, "BATCH_THREADS", batch_threads) < 0)
         goto fail;
-    for (k = 0; k < count; ++k) {
+    for (k = 0; k < module->count; ++k) {
+        const FunctionInfo* f = &module->functions[k];
         FunctionObject* obj = PyObject_New(FunctionObject, &FunctionType);
         if (obj == NULL) goto fail;
         obj->vectorcall = function_vectorcall;
-        obj->info = &table[k];
+        obj->info = f;
         obj->result_type = NULL;
-        if (table[k].n_out > 1 && (obj->result_type = result_type(robot, &table[k])) == NULL) {
+        if (f->n_out > 1 && (obj->result_type = result_type(robot, f)) == NULL) {
             Py_DECREF(obj);
             goto fail;
         }
-        if (PyModule_AddObject(m, table[k].name, (PyObject*)obj) < 0) {
+        if (PyModule_AddObject(m, f->name, (PyObject*)obj) < 0) {
             Py_DECREF(obj);
             goto fail;
         }
@@ -710,5 +730,3 @@ fail:
     Py_DECREF(m);
     return NULL;
 }
-
-#endif /* ROBOTGEN_PYEXT_H */
