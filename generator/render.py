@@ -40,9 +40,9 @@ RENDERED: tuple[tuple[str, str], ...] = (
     ("numpy_module.py.j2", "{robot}_numpy.py"),
 )
 PYEXT_TEMPLATE = ("pyext.c.j2", "{robot}_pyext.c")
-# ROBOTGEN_MAX_IN and ROBOTGEN_MAX_OUT of csrc/robotgen_table.h (tests/test_hostile_build.py
+# ROBOTGEN_MAX_IN, _OUT and _ARG (= _RES) of csrc/robotgen_table.h (tests/test_hostile_build.py
 # reads them there)
-EXTENSION_MAX_IN, EXTENSION_MAX_OUT = 8, 16
+EXTENSION_MAX_IN, EXTENSION_MAX_OUT, EXTENSION_MAX_ARG = 8, 16, 16
 
 
 def banner(chain: Chain, command: str) -> str:
@@ -108,10 +108,13 @@ def context(chain: Chain, specs: dict[str, FunctionSpec], command: str, prefix: 
              "max_res": max(max(f.sz_res(), 1) for f in fs),
              "max_iw": max(f.sz_iw() for f in fs) + 1, "max_w": max(f.sz_w() for f in fs) + 1,
              "max_scratch": max(scratch, 1)}
-    if sizes["max_in"] > EXTENSION_MAX_IN or sizes["max_out"] > EXTENSION_MAX_OUT:
-        raise BuildError(f"{prefix}: a function with {sizes['max_in']} inputs and "
-                         f"{sizes['max_out']} outputs; the Python extension takes at most "
-                         f"{EXTENSION_MAX_IN} and {EXTENSION_MAX_OUT} (csrc/robotgen_table.h)")
+    if (sizes["max_in"] > EXTENSION_MAX_IN or sizes["max_out"] > EXTENSION_MAX_OUT
+            or max(sizes["max_arg"], sizes["max_res"]) > EXTENSION_MAX_ARG):
+        raise BuildError(f"{prefix}: functions with up to {sizes['max_in']} inputs, "
+                         f"{sizes['max_out']} outputs and {sizes['max_arg']} / "
+                         f"{sizes['max_res']} argument / result pointers; the Python extension "
+                         f"takes at most {EXTENSION_MAX_IN}, {EXTENSION_MAX_OUT} and "
+                         f"{EXTENSION_MAX_ARG} (csrc/robotgen_table.h)")
     return RenderContext(banner(chain, command), prefix, chain.n, list(chain.joint_names),
                          description_hash, funcs, module, tag, sizes)
 

@@ -279,9 +279,9 @@ def test_extension_capacities_agree_with_the_table_header():
     import re
     from generator import render
     header = (ROOT / "generator" / "csrc" / "robotgen_table.h").read_text()
-    found = dict(re.findall(r"#define ROBOTGEN_MAX_(IN|OUT) (\d+)", header))
-    assert (int(found["IN"]), int(found["OUT"])) == (render.EXTENSION_MAX_IN,
-                                                     render.EXTENSION_MAX_OUT)
+    found = {k: int(v) for k, v in re.findall(r"#define ROBOTGEN_MAX_([A-Z]+) (\d+)", header)}
+    assert found == {"IN": render.EXTENSION_MAX_IN, "OUT": render.EXTENSION_MAX_OUT,
+                     "ARG": render.EXTENSION_MAX_ARG, "RES": render.EXTENSION_MAX_ARG}
 
 
 def test_cached_load_imports_no_generator_machinery(models):

@@ -267,17 +267,15 @@ static PyObject* function_vectorcall(PyObject* self, PyObject* const* args, size
     PyObject* given[ROBOTGEN_MAX_IN];
     PyArrayObject* owned[ROBOTGEN_MAX_IN] = {NULL};
     PyObject* outs[ROBOTGEN_MAX_OUT] = {NULL};
-    const casadi_real* arg[table->sz_arg];
-    casadi_real* res[table->sz_res];
+    const casadi_real* arg[ROBOTGEN_MAX_ARG] = {NULL};
+    casadi_real* res[ROBOTGEN_MAX_RES] = {NULL};
     casadi_int iw[table->sz_iw];
-    casadi_real w[table->sz_w];
-    double scratch[table->sz_scratch];
+    double work[table->sz_w + table->sz_scratch];   /* CasADi's work doubles, then scratch */
+    casadi_real* w = work;
+    double* scratch = work + table->sz_w;
     npy_intp offset = 0;
     PyObject* result = NULL;
     int i, k, status;
-
-    memset(arg, 0, sizeof(arg));
-    memset(res, 0, sizeof(res));
 
     if (collect_args(f, "", args, PyVectorcall_NARGS(nargsf), kwnames, given, NULL) < 0)
         return NULL;
@@ -332,15 +330,14 @@ typedef struct {
 
 static void batch_range(BatchRange* job) {
     const FunctionInfo* f = job->f;
-    const casadi_real* arg[table->sz_arg];
-    casadi_real* res[table->sz_res];
+    const casadi_real* arg[ROBOTGEN_MAX_ARG] = {NULL};
+    casadi_real* res[ROBOTGEN_MAX_RES] = {NULL};
     casadi_int iw[table->sz_iw];
-    casadi_real w[table->sz_w];
-    double scratch[table->sz_scratch];
+    double work[table->sz_w + table->sz_scratch];
+    casadi_real* w = work;
+    double* scratch = work + table->sz_w;
     npy_intp s;
     int i, k, status = 0;
-    memset(arg, 0, sizeof(arg));
-    memset(res, 0, sizeof(res));
     for (s = job->begin; s < job->end && status == 0; ++s) {
         npy_intp offset = 0;
         for (i = 0; i < f->n_in; ++i) arg[i] = job->in_data[i] + s * f->in_size[i];
@@ -682,7 +679,8 @@ PyObject* robotgen_module_init(const robotgen_module* module) {
     PyObject* m;
     int k;
     import_array1(NULL);
-    if (module->count < 1 || module->sz_arg < 1 || module->sz_res < 1 || module->sz_iw < 1
+    if (module->count < 1 || module->sz_arg < 1 || module->sz_arg > ROBOTGEN_MAX_ARG
+        || module->sz_res < 1 || module->sz_res > ROBOTGEN_MAX_RES || module->sz_iw < 1
         || module->sz_w < 1 || module->sz_scratch < 1) {
         PyErr_Format(PyExc_ImportError, "%s: invalid function table", module->module);
         return NULL;

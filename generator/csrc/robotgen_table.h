@@ -11,9 +11,12 @@
 #ifndef ROBOTGEN_TABLE_H
 #define ROBOTGEN_TABLE_H
 
-/* Capacities of a function's signature (render.py refuses a build beyond them). */
+/* Capacities of a function's signature and of CasADi's argument and result pointers
+ * (sz_arg, sz_res; render.py refuses a build beyond them). */
 #define ROBOTGEN_MAX_IN 8
 #define ROBOTGEN_MAX_OUT 16
+#define ROBOTGEN_MAX_ARG 16
+#define ROBOTGEN_MAX_RES 16
 
 /* A CasADi-generated function (casadi_real double, casadi_int long long int: CasADi's own
  * defaults, which the build never overrides; the table's initialisers check the types). */
