@@ -50,9 +50,12 @@ def cpu_time(command: list[str]) -> float:
 
 
 def units(folder: Path, robot: str) -> list[str]:
-    """The build's translation units (file stems), the functions first in FUNCTIONS order."""
+    """The build's translation units (file stems), the functions first in FUNCTIONS order, then
+    the wrappers and the extension's two units (its table, and the machinery every build
+    compiles while it derives)."""
     stems = [f"{robot}_{d.name}" for d in FUNCTIONS if (folder / f"{robot}_{d.name}.c").exists()]
-    return stems + [s for s in (f"{robot}_wrap", f"{robot}_pyext") if (folder / f"{s}.c").exists()]
+    return stems + [s for s in (f"{robot}_wrap", f"{robot}_pyext", "robotgen_pyext")
+                    if (folder / f"{s}.c").exists()]
 
 
 def compile_units(folder: Path, robot: str, flags: list[str], out: Path, repeats: int

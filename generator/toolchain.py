@@ -63,14 +63,40 @@ def cflags() -> list[str]:
     pure: sqrt becomes one instruction) and -fno-semantic-interposition
     (CasADi's small global helpers such as casadi_sq are inlined although the code is
     position-independent; the libraries link with -Bsymbolic, so nothing could interpose them).
+
+    And two that only save compile time, where the compiler takes them (gcc): -fno-tree-pre and
+    -fno-code-hoisting turn off partial-redundancy elimination and the code hoisting done in the
+    same pass. Both move computations between the paths of branching code; the generated
+    functions are one straight block whose common subexpressions CasADi already eliminated, yet
+    on such a block the pass grows faster than linearly: it took 41 % of chain20's C compile.
+    `python bench/compile.py sawyer panda --chains 20 --flags "<-O2 flags without them>"`
+    (Xeon, 2 cores): chain20's units 17.5 -> 11.8 s of compiler CPU (C 5.8 -> 3.3 s, the fused
+    call 7.6 -> 4.8 s), every call 0.95-1.02x as long natively on sawyer, panda and chain20.
     """
     env = os.environ.get("ROBOTGEN_CFLAGS")
     if env is not None:
         return env.split()
-    return ["-O2", *_native_arch(compiler_name()), *SAFE_FLAGS]
+    cc = compiler_name()
+    return ["-O2", *_native_arch(cc), *_accepted(cc, STRAIGHT_LINE_FLAGS), *SAFE_FLAGS]
 
 
 SAFE_FLAGS = ("-fno-math-errno", "-fno-semantic-interposition")
+STRAIGHT_LINE_FLAGS = ("-fno-tree-pre", "-fno-code-hoisting")
+
+
+@lru_cache(maxsize=8)
+def _accepted(cc: str, flags: tuple[str, ...]) -> list[str]:
+    """``flags`` if ``cc`` compiles with all of them without a warning (probed once per
+    process; clang, for one, only warns about gcc's pass options), else []."""
+    import subprocess
+    if which(cc) is None:
+        return []
+    try:
+        proc = subprocess.run([cc, *flags, "-Werror", "-x", "c", "-c", "-o", os.devnull,
+                               os.devnull], capture_output=True, timeout=30)
+    except (OSError, subprocess.SubprocessError):
+        return []
+    return list(flags) if proc.returncode == 0 else []
 
 
 @lru_cache(maxsize=8)

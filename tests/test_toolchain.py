@@ -95,3 +95,48 @@ def test_batches_sharing_a_token_pipe_run_no_more_commands_at_once_than_it_holds
         running += step
         peak = max(peak, running)
     assert peak == count
+
+
+def test_a_batch_runs_without_a_helper_thread(tmp_path: Path, monkeypatch):
+    """A build forks its second process while a batch compiles (forked.can_fork wants the
+    calling thread alone), so a batch must start no thread of its own."""
+    import threading
+    monkeypatch.setenv("ROBOTGEN_JOBS", "2")
+    before = threading.active_count()
+    files = [tmp_path / f"f{i}" for i in range(3)]
+    batch = toolchain.start_all([_touch(f, 0.2) for f in files], "test")
+    assert threading.active_count() == before
+    batch.wait()
+    assert all(f.read_text() == "x" for f in files)
+
+
+def test_a_batch_with_much_output_neither_blocks_nor_loses_it(tmp_path: Path):
+    """Megabytes of compiler messages: the reaper's results go through files, not pipes that
+    would fill while nobody reads them."""
+    noisy = [PY, "-c", "import sys; sys.stderr.write('warning: x\\n' * 200000 + 'the end'); "
+                       "sys.exit(1)"]
+    started = time.monotonic()
+    with pytest.raises(BuildError) as error:
+        toolchain.start_all([noisy], "test").wait()
+    assert str(error.value).endswith("the end")
+    assert time.monotonic() - started < 60
+
+
+def test_pass_flags_are_dropped_for_a_compiler_that_refuses_them(tmp_path: Path, monkeypatch):
+    """-fno-tree-pre and -fno-code-hoisting are gcc's; a compiler that does not take them
+    (clang warns, and -Werror makes that a refusal) builds without them."""
+    import shutil
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.skip("no gcc")
+    fake = tmp_path / "cc"
+    fake.write_text("#!/bin/sh\nfor a in \"$@\"; do [ \"$a\" = -fno-code-hoisting ] && exit 1; "
+                    f"done\nexec {gcc} \"$@\"\n")
+    fake.chmod(0o755)
+    monkeypatch.delenv("ROBOTGEN_CFLAGS", raising=False)
+    monkeypatch.setenv("CC", str(fake))
+    assert "-fno-code-hoisting" not in toolchain.cflags()
+    assert "-fno-tree-pre" not in toolchain.cflags()
+    monkeypatch.setenv("CC", gcc)
+    assert toolchain.cflags()[-4:] == ["-fno-tree-pre", "-fno-code-hoisting", "-fno-math-errno",
+                                       "-fno-semantic-interposition"]
