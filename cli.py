@@ -486,5 +486,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         log.setLevel(level)
 
 
+def run() -> None:
+    """The program's entry point (``robot-dyngen``, ``python cli.py``, ``python -m generator``):
+    :func:`main`, then exit with its status. Before exiting, the objects alive are frozen
+    (gc.freeze), so that the interpreter's last collections skip the millions a build leaves
+    (SymPy's alone add about 0.1 s to a process's exit; after generating sawyer, 0.2 s). Exit
+    handlers and file flushes run as ever."""
+    code = main()
+    import gc
+    gc.freeze()
+    sys.exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

@@ -1,8 +1,6 @@
 """``python -m generator ...``: the same command line as ``robot-dyngen`` and ``python cli.py``."""
 
-import sys
-
-from cli import main
+from cli import run
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

@@ -57,6 +57,16 @@ def test_python_dash_m_generator_runs_the_same_main(tmp_path):
     assert out.stdout.strip() == f"robot-dyngen {generator.__version__}"
 
 
+@pytest.mark.parametrize("entry", [["cli.py"], ["-m", "generator"]])
+def test_the_program_exits_with_mains_status_and_its_message(tmp_path, entry):
+    """cli.run (every entry point) freezes the garbage collector before exiting: the status
+    and the last words still come out."""
+    out = subprocess.run([sys.executable, *entry, "generate", str(tmp_path / "none.yaml")],
+                         cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2, out.stderr
+    assert out.stderr.startswith("error: ") and "none.yaml" in out.stderr
+
+
 def test_controllers_import_error_is_not_hidden(monkeypatch):
     """Issue 9: a broken controllers package used to drop four commands silently."""
     monkeypatch.setitem(sys.modules, "controllers.commands", None)   # import raises ImportError
