@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import errno
 import fcntl
+import gc
 import hashlib
 import os
 import re
@@ -235,6 +236,30 @@ def _build(chain: Chain, target: Path, key: dict[str, Any], request: dict[str, A
     child, which writes their C files, the base-frame composite bodies (C, the fused call) and
     the kinematics' functions here. Each half's functions start compiling as soon as their
     files are written, while the other half is still being derived."""
+    with _collector_paused():
+        _build_paused(chain, target, key, request, keep_documents, say, t0)
+
+
+@contextmanager
+def _collector_paused() -> Iterator[None]:
+    """The cyclic garbage collector off while a build runs (and on again after, if it was).
+
+    A build makes hundreds of thousands of SymPy and CasADi objects, none of them garbage in
+    cycles that would need the collector, and the collector's passes over them (and over
+    SymPy's own) cost the build's two processes 0.1-0.25 s of CPU on sawyer (ROBOTGEN_FORK=0,
+    three runs: 2.34-2.95 s of the process's CPU with it, 2.23-2.47 s without); peak memory
+    is unchanged (bench/generation.py)."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
+def _build_paused(chain: Chain, target: Path, key: dict[str, Any], request: dict[str, Any],
+                  keep_documents: bool, say: Callable[[str], Any], t0: float) -> None:
     from . import forked
     from .emit import Staging, banner_of
     timings: dict[str, float] = {"read": time.perf_counter() - t0}

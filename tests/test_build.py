@@ -196,3 +196,34 @@ def test_cached_load_parses_nothing_and_notices_a_changed_urdf(tmp_path: Path, m
     assert calls, "a changed URDF must be read again"
     q = np.full(first.n, 0.3)
     assert not np.allclose(changed.M(q), first.M(q))
+
+
+@pytest.mark.parametrize("enabled", [True, False])
+def test_a_build_leaves_the_garbage_collector_as_it_found_it(tmp_path: Path, enabled: bool,
+                                                              monkeypatch):
+    """The collector is off while a build runs (build._collector_paused), and after the build,
+    a failed one too, it is on again only if it was on before."""
+    import gc
+    from generator import build, derive
+    seen = []
+    real = derive.dynamics
+
+    def watched(*args, **kwargs):
+        seen.append(gc.isenabled())
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(derive, "dynamics", watched)
+    monkeypatch.setenv("ROBOTGEN_FORK", "0")
+    was = gc.isenabled()
+    try:
+        gc.enable() if enabled else gc.disable()
+        generator.generate("planar2", out=tmp_path / "ok", force=True)
+        assert seen and not any(seen)
+        assert gc.isenabled() is enabled
+        with pytest.raises(RuntimeError, match="on purpose"):
+            with build._collector_paused():
+                assert not gc.isenabled()
+                raise RuntimeError("on purpose")
+        assert gc.isenabled() is enabled
+    finally:
+        gc.enable() if was else gc.disable()
