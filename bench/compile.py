@@ -125,10 +125,11 @@ def report(model: Any, sets: list[list[str]], args: argparse.Namespace) -> None:
         print(f"\n{name}: compile CPU time of each translation unit [s], least of "
               f"{args.repeats}")
         stems = list(results[0])
-        width = max(len(s) - len(name) - 1 for s in stems) + 2
+        labels = {s: s[len(name) + 1:] if s.startswith(f"{name}_") else s for s in stems}
+        width = max(len(label) for label in labels.values()) + 2
         print(f"{'unit':{width}s}" + "".join(f"{'set ' + str(k):>10s}" for k in range(len(sets))))
         for stem in stems:
-            print(f"{stem[len(name) + 1:]:{width}s}"
+            print(f"{labels[stem]:{width}s}"
                   + "".join(f"{r[stem]:>10.3f}" for r in results))
         print(f"{'all units':{width}s}" + "".join(f"{sum(r.values()):>10.3f}" for r in results))
         print(f"\n{name}: native call time with each set / with the build's flags "
