@@ -54,7 +54,7 @@ def units(folder: Path, robot: str) -> list[str]:
     the wrappers and the extension's two units (its table, and the machinery every build
     compiles while it derives)."""
     stems = [f"{robot}_{d.name}" for d in FUNCTIONS if (folder / f"{robot}_{d.name}.c").exists()]
-    return stems + [s for s in (f"{robot}_wrap", f"{robot}_pyext", "robotgen_pyext")
+    return stems + [s for s in (f"{robot}_wrap", f"{robot}_pyext", "robotgen-pyext")
                     if (folder / f"{s}.c").exists()]
 
 

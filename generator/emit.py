@@ -5,11 +5,11 @@ Writes, into a temporary folder that is moved into place only when everything su
   <robot>_wrap.c              plain entry points <robot>_<name>_eval / _batch (templates/)
   <robot>_api.h               their documented prototypes, sizes, storage order (c_api.py)
   lib<robot>.so               the two compiled (for C users and the ctypes fallback)
-  <robot>_pyext.c             CPython extension table (templates/; plain C, robotgen_table.h)
-  robotgen_pyext.c            the extension's machinery, the same for every robot (csrc/),
+  <robot>_pyext.c             CPython extension table (templates/; plain C, robotgen-table.h)
+  robotgen-pyext.c            the extension's machinery, the same for every robot (csrc/),
                               compiled against the Python and NumPy headers first of all files,
                               while the robot is still being derived (Staging.start_extension)
-  _<robot>_<tag>.so           the functions, <robot>_pyext.c and robotgen_pyext.c linked;
+  _<robot>_<tag>.so           the functions, <robot>_pyext.c and robotgen-pyext.c linked;
                               <tag> is unique per build, so a rebuilt module is never confused
                               with one already loaded in the same process
   <robot>_numpy.py            pure-NumPy module (needs no CasADi)
@@ -40,8 +40,10 @@ if TYPE_CHECKING:         # casadi_functions imports SymPy, which the build load
 CSRC = Path(__file__).resolve().parent / "csrc"
 # The Python extension's robot-independent files (csrc/): its machinery, one translation unit
 # compiled against the Python and NumPy headers, and the plain-C declarations of the robot's table.
-PYEXT_UNIT = "robotgen_pyext"
-PYEXT_FILES = (f"{PYEXT_UNIT}.c", "robotgen_table.h")
+# Their names hold a "-", which no robot's name (a C identifier) has: no build file of a robot
+# (<robot>.h, <robot>_pyext.c, ...) can take their place.
+PYEXT_UNIT = "robotgen-pyext"
+PYEXT_FILES = (f"{PYEXT_UNIT}.c", "robotgen-table.h")
 TRIG_HEADER = "robotgen_trig.h"
 
 

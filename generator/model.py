@@ -3,7 +3,7 @@
 Two call paths exist, with the same behaviour:
 
 * the CPython extension built with the model (``_<robot>_<tag>.so``, machinery in
-  csrc/robotgen_pyext.c): each function is a C callable object that reads float64 contiguous
+  csrc/robotgen-pyext.c): each function is a C callable object that reads float64 contiguous
   arrays in place, calls the generated C and returns new arrays. Thread-safe (work arrays on the
   stack); ``batch`` releases the GIL. This is the default whenever the build has it.
 * ctypes over lib<robot>.so (the fallback for builds made without the Python headers): buffer

@@ -40,9 +40,9 @@ RENDERED: tuple[tuple[str, str], ...] = (
     ("numpy_module.py.j2", "{robot}_numpy.py"),
 )
 PYEXT_TEMPLATE = ("pyext.c.j2", "{robot}_pyext.c")
-# ROBOTGEN_MAX_IN, _OUT and _ARG (= _RES) of csrc/robotgen_table.h (tests/test_hostile_build.py
-# reads them there)
-EXTENSION_MAX_IN, EXTENSION_MAX_OUT, EXTENSION_MAX_ARG = 8, 16, 16
+# ROBOTGEN_MAX_IN, _OUT, _ARG (= _RES) and _WORK of csrc/robotgen-table.h (tests/test_hostile_build.py
+# reads them there); checked where a build has the extension
+EXTENSION_MAX_IN, EXTENSION_MAX_OUT, EXTENSION_MAX_ARG, EXTENSION_MAX_WORK = 8, 16, 16, 131072
 
 
 def banner(chain: Chain, command: str) -> str:
@@ -108,13 +108,15 @@ def context(chain: Chain, specs: dict[str, FunctionSpec], command: str, prefix: 
              "max_res": max(max(f.sz_res(), 1) for f in fs),
              "max_iw": max(f.sz_iw() for f in fs) + 1, "max_w": max(f.sz_w() for f in fs) + 1,
              "max_scratch": max(scratch, 1)}
-    if (sizes["max_in"] > EXTENSION_MAX_IN or sizes["max_out"] > EXTENSION_MAX_OUT
-            or max(sizes["max_arg"], sizes["max_res"]) > EXTENSION_MAX_ARG):
+    if module and (sizes["max_in"] > EXTENSION_MAX_IN or sizes["max_out"] > EXTENSION_MAX_OUT
+                   or max(sizes["max_arg"], sizes["max_res"]) > EXTENSION_MAX_ARG
+                   or sizes["max_w"] + sizes["max_scratch"] > EXTENSION_MAX_WORK):
         raise BuildError(f"{prefix}: functions with up to {sizes['max_in']} inputs, "
-                         f"{sizes['max_out']} outputs and {sizes['max_arg']} / "
-                         f"{sizes['max_res']} argument / result pointers; the Python extension "
-                         f"takes at most {EXTENSION_MAX_IN}, {EXTENSION_MAX_OUT} and "
-                         f"{EXTENSION_MAX_ARG} (csrc/robotgen_table.h)")
+                         f"{sizes['max_out']} outputs, {sizes['max_arg']} / "
+                         f"{sizes['max_res']} argument / result pointers and "
+                         f"{sizes['max_w'] + sizes['max_scratch']} work doubles; the Python "
+                         f"extension takes at most {EXTENSION_MAX_IN}, {EXTENSION_MAX_OUT}, "
+                         f"{EXTENSION_MAX_ARG} and {EXTENSION_MAX_WORK} (csrc/robotgen-table.h)")
     return RenderContext(banner(chain, command), prefix, chain.n, list(chain.joint_names),
                          description_hash, funcs, module, tag, sizes)
 

@@ -278,9 +278,11 @@ class Batch:
             given.seek(0)
             self._reaper = subprocess.Popen(cmd, stdin=given, stdout=out, stderr=err,
                                             pass_fds=fds)
-        except OSError as exc:
-            self._close()
-            raise BuildError(f"compiling {what}: {exc}") from None
+        except BaseException as exc:       # an interrupt too: no reaper or file left behind
+            self.cancel()
+            if isinstance(exc, OSError):
+                raise BuildError(f"compiling {what}: {exc}") from None
+            raise
 
     def _close(self) -> None:
         for f in self._files:

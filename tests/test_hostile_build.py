@@ -220,7 +220,7 @@ def test_extension_functions_have_signatures(models):
 
 
 PROBE_TABLE = r"""
-#include "robotgen_table.h"
+#include "robotgen-table.h"
 /* y = 2 x (a vector), Y = [[x0, x1], [x0 + x1, w]] (a matrix, column-major), where w is the
  * last of the work doubles the table promises (written first: a short work array would fail) */
 static int twice(const double** a, double** r, long long int* iw, double* w, int m) {
@@ -233,15 +233,15 @@ static const robotgen_function T[] = {
     {"probe", "f", "twice", twice, 1, {"x"}, {2}, 1, {"y"}, {2}, {1}, {1}, "(x)"},
     {"probe", "g", "a matrix", matrix, 1, {"x"}, {2}, 2, {"Y", "z"}, {2, 1}, {2, 1}, {0, 1}, "(x)"},
 };
-static const robotgen_module MODULE = {"probe", "probe module", "probe", 2, "tag", T, 2,
-                                       1, 2, 1, 1000, 4};
-ROBOTGEN_EXPORT struct _object* PyInit_probe(void);
-ROBOTGEN_EXPORT struct _object* PyInit_probe(void) { return robotgen_module_init(&MODULE); }
+static const robotgen_module MODULE = {"NAME", "probe module", "probe", 2, "tag", T, 2,
+                                       1, 2, 1, 1000, SCRATCH};
+ROBOTGEN_EXPORT struct _object* PyInit_NAME(void);
+ROBOTGEN_EXPORT struct _object* PyInit_NAME(void) { return robotgen_module_init(&MODULE); }
 """
 
 
 def test_extension_machinery_builds_cleanly_on_its_own(tmp_path: Path):
-    """csrc/robotgen_pyext.c (with the Python and NumPy headers) and a two-function table (plain
+    """csrc/robotgen-pyext.c (with the Python and NumPy headers) and a two-function table (plain
     C, no Python header) compile with -Wall -Werror and link into a module that works: sizes,
     shapes and the work array all come from the table at run time."""
     import sysconfig
@@ -249,19 +249,29 @@ def test_extension_machinery_builds_cleanly_on_its_own(tmp_path: Path):
     if cc is None:
         pytest.skip("no C compiler")
     csrc = ROOT / "generator" / "csrc"
-    (tmp_path / "probe_table.c").write_text(PROBE_TABLE)
     include = sysconfig.get_paths()["include"]
     flags = ["-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-Wno-unused-parameter", "-pthread",
              "-fvisibility=hidden", f"-I{csrc}"]
     machinery = [cc, *flags, f"-I{include}", f"-I{np.get_include()}", "-c",
-                 str(csrc / "robotgen_pyext.c"), "-o", str(tmp_path / "machinery.o")]
-    table = [cc, *flags, "-c", str(tmp_path / "probe_table.c"), "-o", str(tmp_path / "table.o")]
+                 str(csrc / "robotgen-pyext.c"), "-o", str(tmp_path / "machinery.o")]
+    commands = [machinery]
     suffix = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
-    link = [cc, "-shared", "-pthread", str(tmp_path / "machinery.o"), str(tmp_path / "table.o"),
-            "-o", str(tmp_path / f"probe{suffix}")]
-    for command in (machinery, table, link):
+    # probe: the table as the generator writes it; short: scratch for 3 of g's 4 doubles
+    for name, scratch in (("probe", 4), ("short", 3)):
+        (tmp_path / f"{name}.c").write_text(PROBE_TABLE.replace("NAME", name)
+                                            .replace("SCRATCH", str(scratch)))
+        commands += [[cc, *flags, "-c", str(tmp_path / f"{name}.c"), "-o",
+                      str(tmp_path / f"{name}.o")],
+                     [cc, "-shared", "-pthread", str(tmp_path / "machinery.o"),
+                      str(tmp_path / f"{name}.o"), "-o", str(tmp_path / f"{name}{suffix}")]]
+    for command in commands:
         proc = subprocess.run(command, capture_output=True, text=True)
         assert proc.returncode == 0, proc.stderr
+    # a table whose sizes would overrun the machinery's arrays is refused at import
+    proc = subprocess.run([sys.executable, "-c", "import sys; sys.path.insert(0, sys.argv[1]); "
+                           "import short", str(tmp_path)], capture_output=True, text=True)
+    assert proc.returncode == 1 and "ImportError: short: invalid function table (scratch " \
+        "smaller than a function's matrices); regenerate the build" in proc.stderr, proc.stderr
     code = ("import sys, numpy as np; sys.path.insert(0, sys.argv[1]); import probe; "
             "x = np.array([1.0, 2.0]); Y, z = probe.g(x); b = probe.g.batch(np.array([x, -x])); "
             "print(probe.f(x).tolist(), Y.tolist(), z.tolist(), b.Y[1].tolist(), b.z.shape, "
@@ -274,14 +284,26 @@ def test_extension_machinery_builds_cleanly_on_its_own(tmp_path: Path):
         "CompiledFunction probe 2 [('Y', (2, 2)), ('z', (1, 1))]").split()
 
 
+def test_a_robot_may_take_the_name_of_the_extensions_files(tmp_path: Path):
+    """robotgen-pyext.c and robotgen-table.h hold a "-", which a robot's name never has: a
+    robot called robotgen (whose table is robotgen_pyext.c) builds and loads."""
+    description = tmp_path / "robotgen.yaml"
+    description.write_text(PLANAR.replace("name: planar2", "name: robotgen"))
+    model = generator.load(description, out=tmp_path / "gen")
+    assert model.call_path == "extension"
+    np.testing.assert_allclose(model.M([0.1, 0.2]), generator.load(
+        "planar2", out=tmp_path / "gen2").M([0.1, 0.2]), rtol=1e-14)
+
+
 def test_extension_capacities_agree_with_the_table_header():
-    """render.py refuses what robotgen_table.h cannot hold; the two state the same numbers."""
+    """render.py refuses what robotgen-table.h cannot hold; the two state the same numbers."""
     import re
     from generator import render
-    header = (ROOT / "generator" / "csrc" / "robotgen_table.h").read_text()
+    header = (ROOT / "generator" / "csrc" / "robotgen-table.h").read_text()
     found = {k: int(v) for k, v in re.findall(r"#define ROBOTGEN_MAX_([A-Z]+) (\d+)", header)}
     assert found == {"IN": render.EXTENSION_MAX_IN, "OUT": render.EXTENSION_MAX_OUT,
-                     "ARG": render.EXTENSION_MAX_ARG, "RES": render.EXTENSION_MAX_ARG}
+                     "ARG": render.EXTENSION_MAX_ARG, "RES": render.EXTENSION_MAX_ARG,
+                     "WORK": render.EXTENSION_MAX_WORK}
 
 
 def test_cached_load_imports_no_generator_machinery(models):

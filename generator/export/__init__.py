@@ -98,7 +98,7 @@ def _manifest(build: Path) -> dict[str, Any]:
 
 def _c_files(robot: str, artifacts: Mapping[str, str]) -> list[str]:
     """The build's C sources and headers an export needs (not the Python extension's)."""
-    skip = {f"{robot}_pyext.c", "robotgen_pyext.c", "robotgen_table.h"}
+    skip = {f"{robot}_pyext.c", "robotgen-pyext.c", "robotgen-table.h"}
     return sorted(a for a in artifacts if a.endswith((".c", ".h")) and a not in skip)
 
 

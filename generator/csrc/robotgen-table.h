@@ -1,8 +1,8 @@
-/* robotgen_table.h: what a robot's CPython extension table declares (plain C: no Python or
+/* robotgen-table.h: what a robot's CPython extension table declares (plain C: no Python or
  * NumPy header, so that the robot's own part of the extension compiles in a few milliseconds).
  *
  * The extension has two translation units:
- *   robotgen_pyext.c      the machinery, the same for every robot (shipped with the generator;
+ *   robotgen-pyext.c      the machinery, the same for every robot (shipped with the generator;
  *                         a build compiles it first, while the robot is still being derived)
  *   <robot>_pyext.c       the robot's table (templates/pyext.c.j2): one robotgen_function per
  *                         generated function, one robotgen_module, and PyInit_<module>, which
@@ -17,6 +17,8 @@
 #define ROBOTGEN_MAX_OUT 16
 #define ROBOTGEN_MAX_ARG 16
 #define ROBOTGEN_MAX_RES 16
+/* doubles of a call's work and scratch together, which live on the stack (1 MiB) */
+#define ROBOTGEN_MAX_WORK 131072
 
 /* A CasADi-generated function (casadi_real double, casadi_int long long int: CasADi's own
  * defaults, which the build never overrides; the table's initialisers check the types). */

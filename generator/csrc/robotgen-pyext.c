@@ -1,8 +1,8 @@
-/* robotgen_pyext.c: the machinery of every robot's CPython extension (static code, shipped
+/* robotgen-pyext.c: the machinery of every robot's CPython extension (static code, shipped
  * with the generator; a build compiles it into each extension, first of all its files, while
  * the robot is still being derived; the tests also compile it on its own, warning-checked).
  *
- * The robot's own translation unit (templates/pyext.c.j2, plain C: robotgen_table.h) holds the
+ * The robot's own translation unit (templates/pyext.c.j2, plain C: robotgen-table.h) holds the
  * table of its functions and sizes, and PyInit_<module>, which calls robotgen_module_init().
  * Nothing here depends on the robot: every size is read from the table at run time.
  *
@@ -24,7 +24,7 @@
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
 
-#include "robotgen_table.h"
+#include "robotgen-table.h"
 
 #include <pthread.h>
 #include <sched.h>
@@ -669,6 +669,37 @@ fail:
     return NULL;
 }
 
+/* What is wrong with the table, or NULL: every size a call indexes or puts on the stack is
+ * within what the arrays above hold (the generator writes it so; a table that says otherwise
+ * would overrun them). */
+static const char* table_error(const robotgen_module* module) {
+    int k, i;
+    if (module->count < 1 || module->functions == NULL) return "no functions";
+    if (module->sz_arg < 1 || module->sz_arg > ROBOTGEN_MAX_ARG || module->sz_res < 1
+        || module->sz_res > ROBOTGEN_MAX_RES)
+        return "argument or result pointers out of range";
+    if (module->sz_iw < 1 || module->sz_iw > ROBOTGEN_MAX_WORK || module->sz_w < 1
+        || module->sz_scratch < 1 || module->sz_w > ROBOTGEN_MAX_WORK - module->sz_scratch)
+        return "work sizes out of range";
+    for (k = 0; k < module->count; ++k) {
+        const FunctionInfo* f = &module->functions[k];
+        long scratch = 0;
+        if (f->n_in < 1 || f->n_in > ROBOTGEN_MAX_IN || f->n_in > module->sz_arg
+            || f->n_out < 1 || f->n_out > ROBOTGEN_MAX_OUT || f->n_out > module->sz_res)
+            return "a function's inputs or outputs out of range";
+        for (i = 0; i < f->n_in; ++i)
+            if (f->in_size[i] < 1 || f->in_size[i] > ROBOTGEN_MAX_WORK) return "an input size";
+        for (i = 0; i < f->n_out; ++i) {
+            if (f->out_rows[i] < 1 || f->out_cols[i] < 1 || f->out_rows[i] > ROBOTGEN_MAX_WORK
+                || f->out_cols[i] > ROBOTGEN_MAX_WORK || (f->out_vec[i] && f->out_cols[i] != 1))
+                return "an output shape";
+            if (!f->out_vec[i]) scratch += f->out_rows[i] * f->out_cols[i];
+        }
+        if (scratch > module->sz_scratch) return "scratch smaller than a function's matrices";
+    }
+    return NULL;
+}
+
 static PyModuleDef module_def = {
     PyModuleDef_HEAD_INIT, NULL, NULL, -1, NULL, NULL, NULL, NULL, NULL,
 };
@@ -676,22 +707,14 @@ static PyModuleDef module_def = {
 PyObject* robotgen_module_init(const robotgen_module* module) {
     static char type_name[160];
     const char* robot = module->robot;
+    const char* problem = table_error(module);
     PyObject* m;
     int k;
     import_array1(NULL);
-    if (module->count < 1 || module->sz_arg < 1 || module->sz_arg > ROBOTGEN_MAX_ARG
-        || module->sz_res < 1 || module->sz_res > ROBOTGEN_MAX_RES || module->sz_iw < 1
-        || module->sz_w < 1 || module->sz_scratch < 1) {
-        PyErr_Format(PyExc_ImportError, "%s: invalid function table", module->module);
+    if (problem != NULL) {
+        PyErr_Format(PyExc_ImportError, "%s: invalid function table (%s); regenerate the build",
+                     module->module, problem);
         return NULL;
-    }
-    for (k = 0; k < module->count; ++k) {
-        const FunctionInfo* f = &module->functions[k];
-        if (f->n_in < 1 || f->n_in > ROBOTGEN_MAX_IN || f->n_in > module->sz_arg
-            || f->n_out < 1 || f->n_out > ROBOTGEN_MAX_OUT || f->n_out > module->sz_res) {
-            PyErr_Format(PyExc_ImportError, "%s: invalid table entry %s", module->module, f->name);
-            return NULL;
-        }
     }
     table = module;
     batch_threads = default_batch_threads();
