@@ -205,7 +205,7 @@ def periodic_fit(t: np.ndarray, q: np.ndarray, period: float, harmonics: int
 
 
 def _check_data(model: IdentificationModel, t, q, qd, qdd, tau):
-    n, r = model.chain.n, model.base.count
+    n = model.chain.n
     arrays = {"t": t, "q": q, "qd": qd, "qdd": qdd, "tau": tau}
     out = {}
     for name, value in arrays.items():

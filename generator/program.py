@@ -11,7 +11,7 @@ done, and the emitters (CasADi, LaTeX) walk it in order.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Callable, Iterable
 
 import sympy as sp
 

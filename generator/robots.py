@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextvars
-import os
 import re
 from contextlib import contextmanager
 from pathlib import Path
@@ -14,7 +13,7 @@ import yaml
 from .description import (URDF_INERTIA_HINT, Chain, check_robot_name, element_name, gravity_vector,
                           inertia_mode, mapping, safe_name_suggestion, snap_tolerance, yaml_inertia_hint)
 from .dh import read_dh
-from .errors import DescriptionError, UnknownRobotError
+from .errors import DescriptionError
 from .urdf import chain_from_urdf, joint_extras, parse_urdf
 
 from .locate import REPO_ROOT, SUFFIXES, available, resolve, robots_dir  # noqa: F401 (re-exported)
