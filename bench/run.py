@@ -516,9 +516,10 @@ def compare_flags(robot: str, args: argparse.Namespace) -> list[dict[str, Any]]:
     rng = np.random.default_rng(11)
     states = [(rng.uniform(-1, 1, base.n), rng.uniform(-1, 1, base.n)) for _ in range(50)]
     out = []
+    default = " ".join(cflags())        # the builds' flags (before any variant is set)
     old = os.environ.get("ROBOTGEN_CFLAGS")
     try:
-        for flags in FLAG_VARIANTS:
+        for flags in FLAG_VARIANTS + ([default] if default not in FLAG_VARIANTS else []):
             print(f"  flags {flags} ...", file=sys.stderr, flush=True)
             with tempfile.TemporaryDirectory() as tmp:
                 os.environ["ROBOTGEN_CFLAGS"] = flags
@@ -779,7 +780,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-peer", action="store_true", help="skip the Pinocchio-CasADi peer")
     parser.add_argument("--no-generation", action="store_true", help="skip timing a fresh build")
     parser.add_argument("--flags", action="store_true",
-                        help=f"also compare compiler flags {FLAG_VARIANTS} on the first robot")
+                        help=f"also compare compiler flags {FLAG_VARIANTS} and the default on the first "
+                        "robot")
     parser.add_argument("--wall", action="store_true",
                         help="time Python calls by wall clock (default: the thread's CPU time, "
                              "which other load on the machine does not inflate)")
