@@ -246,9 +246,9 @@ def _collector_paused() -> Iterator[None]:
 
     A build makes hundreds of thousands of SymPy and CasADi objects, none of them garbage in
     cycles that would need the collector, and the collector's passes over them (and over
-    SymPy's own) cost the build's two processes 0.1-0.25 s of CPU on sawyer (ROBOTGEN_FORK=0,
-    three runs: 2.34-2.95 s of the process's CPU with it, 2.23-2.47 s without); peak memory
-    is unchanged (bench/generation.py)."""
+    SymPy's own) cost CPU: bench/generation.py's CPU column (every process of the build), three
+    alternating runs in a quiet spell, sawyer 5.53-5.57 s with the collector, 5.39-5.57 s
+    without; peak memory unchanged."""
     was = gc.isenabled()
     gc.disable()
     try:

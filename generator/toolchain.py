@@ -77,7 +77,8 @@ def cflags() -> list[str]:
     if env is not None:
         return env.split()
     cc = compiler_name()
-    return ["-O2", *_native_arch(cc), *_accepted(cc, STRAIGHT_LINE_FLAGS), *SAFE_FLAGS]
+    return ["-O2", *_accepted(cc, ("-march=native",)), *_accepted(cc, STRAIGHT_LINE_FLAGS),
+            *SAFE_FLAGS]
 
 
 SAFE_FLAGS = ("-fno-math-errno", "-fno-semantic-interposition")
@@ -85,32 +86,18 @@ STRAIGHT_LINE_FLAGS = ("-fno-tree-pre", "-fno-code-hoisting")
 
 
 @lru_cache(maxsize=8)
-def _accepted(cc: str, flags: tuple[str, ...]) -> list[str]:
+def _accepted(cc: str, flags: tuple[str, ...]) -> tuple[str, ...]:
     """``flags`` if ``cc`` compiles with all of them without a warning (probed once per
-    process; clang, for one, only warns about gcc's pass options), else []."""
+    process and set; clang, for one, only warns about gcc's pass options), else ()."""
     import subprocess
     if which(cc) is None:
-        return []
+        return ()
     try:
         proc = subprocess.run([cc, *flags, "-Werror", "-x", "c", "-c", "-o", os.devnull,
                                os.devnull], capture_output=True, timeout=30)
     except (OSError, subprocess.SubprocessError):
-        return []
-    return list(flags) if proc.returncode == 0 else []
-
-
-@lru_cache(maxsize=8)
-def _native_arch(cc: str) -> list[str]:
-    """["-march=native"] if ``cc`` accepts it (probed once per process), else []."""
-    import subprocess
-    if which(cc) is None:
-        return []
-    try:
-        proc = subprocess.run([cc, "-march=native", "-x", "c", "-E", "-o", os.devnull, os.devnull],
-                              capture_output=True, timeout=30)
-    except (OSError, subprocess.SubprocessError):
-        return []
-    return ["-march=native"] if proc.returncode == 0 else []
+        return ()
+    return flags if proc.returncode == 0 else ()
 
 
 def compiler_identity() -> str:

@@ -44,6 +44,22 @@ def wait_for(condition: Callable[[], Any], timeout: float, step: float = 0.02) -
 _MODELS: dict[str, object] = {}
 
 
+def processes() -> list[tuple[int, int, str]]:
+    """(pid, parent pid, command line with spaces) of every process /proc lists now (Linux);
+    those that end while being read are left out."""
+    found = []
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            ppid = int((proc / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            cmdline = (proc / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except (OSError, IndexError, ValueError):
+            continue
+        found.append((int(proc.name), ppid, cmdline))
+    return found
+
+
 def load_model(robot: str | Path):
     key = str(robot)
     if key not in _MODELS:

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 import generator
-from conftest import start_generate, wait_for
+from conftest import processes, start_generate, wait_for
 from generator import derive, forked
 from generator.build import generate
 from generator.errors import BuildError, DescriptionError, UnknownRobotError
@@ -138,18 +138,8 @@ def test_a_failure_in_the_joint_half_leaves_nothing_behind(tmp_path: Path, monke
 
 
 def _children(pid: int) -> list[int]:
-    found = []
-    for proc in Path("/proc").iterdir():
-        if not proc.name.isdigit():
-            continue
-        try:
-            fields = (proc / "stat").read_text().rsplit(")", 1)[1].split()
-            cmdline = (proc / "cmdline").read_bytes()
-        except OSError:
-            continue
-        if int(fields[1]) == pid and b"_reaper.py" not in cmdline:
-            found.append(int(proc.name))
-    return found
+    return [child for child, parent, cmdline in processes()
+            if parent == pid and "_reaper.py" not in cmdline]
 
 
 def _alive(pid: int) -> bool:

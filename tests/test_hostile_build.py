@@ -16,7 +16,7 @@ import pytest
 
 import generator
 from generator.errors import BuildError, GeneratorError
-from conftest import start_generate, wait_for
+from conftest import processes, start_generate, wait_for
 from generator.model import Model
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -153,18 +153,9 @@ def test_missing_compiler_fails_before_the_derivation(arm: Path, tmp_path: Path,
 
 
 def _processes_mentioning(text: str) -> list[str]:
-    found = []
-    for proc in Path("/proc").iterdir():
-        if not proc.name.isdigit():
-            continue
-        try:
-            cmdline = (proc / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-        except OSError:
-            continue
-        tools = ("gcc", "cc1", " as ", "collect2", "/ld", "_reaper.py", os.environ.get("CC", "gcc"))
-        if text in cmdline and any(tool in cmdline for tool in tools):
-            found.append(f"{proc.name}: {cmdline[:120]}")
-    return found
+    tools = ("gcc", "cc1", " as ", "collect2", "/ld", "_reaper.py", os.environ.get("CC", "gcc"))
+    return [f"{pid}: {cmdline[:120]}" for pid, _, cmdline in processes()
+            if text in cmdline and any(tool in cmdline for tool in tools)]
 
 
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc (Linux)")
