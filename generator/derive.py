@@ -43,7 +43,8 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from .description import Chain, Inertial
+from .description import Chain, Inertial, Joint
+from .frames import frames_are_minimal, reframed
 from .parameters import LINK_PARAMETERS, link_parameters
 from .program import Program, ProgramBuilder
 from .recursions import Inertia, JointStep, Transform, cross, dot, force_cross, motion_cross
@@ -168,6 +169,7 @@ class Kinematics:
     fk_local: Mat | None = None
     frames: tuple[JointFrame, ...] = ()  # per joint, as _link_frames bound them (jacobian_from_tip)
     frames_local: tuple[JointFrame, ...] = ()  # the same in link frame 1's axes, joints 2..n
+    reframed: bool = False  # chain is frames.reframed of the chain given (other link frames)
 
     @property
     def n(self) -> int:
@@ -204,11 +206,11 @@ def _link_frames(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp
         elif i >= len(trig):
             trig.append((sp.Integer(1), sp.Integer(0)))
         cs = trig[i]
-        alpha = None if pf.symbolic or joint.kind != "revolute" else _angle_about(Rf, joint.axis)
+        Rf, alpha = _fold(joint, Rf, pf)
         if alpha is not None:
             if i not in shifted:
                 shifted[i] = _shifted_trig(q[i], alpha, trig[i], b)
-            Rf, cs = sp.eye(3), shifted[i]
+            cs = shifted[i]
         R_j = b.let_matrix(mm(R_prev, Rf))
         fix = b.let_matrix(mm(R_prev, pfix))                  # p_{i-1} -> o_i
         o = b.let_matrix(p_prev + fix)
@@ -375,11 +377,18 @@ class Coordinates:
     Sdot: tuple[Mat, ...]
 
 
-def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
+def kinematics(chain: Chain, symbolic: bool = False, reframe: bool = True) -> Kinematics:
     """Link poses, joint motion vectors, velocities, tip pose, J and Jdot of ``chain``.
 
     symbolic: DH lengths (named steps) become symbols; otherwise every parameter is a number.
+    reframe: a numeric derivation whose chain's frames are not minimal works in the modified DH
+    frames of frames.reframed (fewer operations; the same outputs to rounding); False keeps the
+    chain's own link frames, in which its standard inertial parameters are defined (the
+    regressor's derivation).
     """
+    given = chain
+    if reframe and not symbolic and not frames_are_minimal(chain):
+        chain = reframed(chain)
     n = chain.n
     q = tuple(sp.Symbol(f"q{i + 1}", real=True) for i in range(n))
     qd = tuple(sp.Symbol(f"qd{i + 1}", real=True) for i in range(n))
@@ -424,7 +433,7 @@ def kinematics(chain: Chain, symbolic: bool = False) -> Kinematics:
                       tuple(points), tuple(S), tuple(V), tuple(Sdot), Mat(fk), Mat(Jm),
                       Mat(sp.Matrix.hstack(*dcols)), tuple(trig), local, Mat(J_local),
                       tuple(sorted(shifted.items())), Mat(Jdot_local), Mat(fk_local),
-                      tuple(frames), tuple(frames_local))
+                      tuple(frames), tuple(frames_local), chain is not given)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -607,9 +616,8 @@ def joint_steps(kin: Kinematics, pf: _ParamFactory, b: ProgramBuilder) -> list[J
         axis = sp.Matrix([exact(a) for a in joint.axis])
         if joint.kind == "revolute":
             c, s = kin.trig[k]
-            alpha = None if pf.symbolic else _angle_about(R, joint.axis)
+            R, alpha = _fold(replace(joint, origin=before + joint.origin), R, pf)
             if alpha is not None:
-                R = sp.eye(3)
                 folded = dict(kin.shifted)
                 c, s = folded[k] if not before and k in folded else _shifted_trig(kin.q[k], alpha, (c, s), b)
             motion = Transform(rodrigues(joint.axis, c, s), sp.zeros(3, 1))
@@ -620,6 +628,40 @@ def joint_steps(kin: Kinematics, pf: _ParamFactory, b: ProgramBuilder) -> list[J
         steps.append(JointStep(Transform(R, r), motion, sk))
         before = joint.post
     return steps
+
+
+def _fold(joint: Joint, Rf: sp.Matrix, pf: _ParamFactory) -> tuple[sp.Matrix, float | None]:
+    """The fixed rotation ``Rf`` of a revolute joint's origin with its part about the joint's own
+    axis taken out, and that part's angle (None: nothing to fold), which the joint's angle
+    absorbs (it commutes with the joint's rotation).
+
+    Rotations about the axis's coordinate axis at the end of the origin's steps come off by
+    steps, so that the rest keeps its exact zeros (frames.reframed ends every origin so); else
+    the whole of Rf is folded when it is a rotation about the axis.
+    """
+    if pf.symbolic or joint.kind != "revolute":
+        return Rf, None
+    k = _unit_index(joint.axis)
+    if k is not None:
+        letter, sign = "xyz"[k], 1.0 if joint.axis[k] > 0 else -1.0
+        steps = joint.origin
+        end = len(steps)
+        while end and steps[end - 1].kind[1] == letter:
+            end -= 1
+        tail = steps[end:]
+        angle = sum(s.value for s in tail if s.kind[0] == "r")
+        if any(s.kind[0] == "r" for s in tail):
+            rest = steps[:end] + tuple(s for s in tail if s.kind[0] == "t")
+            R_rest, _ = fixed_transform(rest, pf)
+            return R_rest, sign * angle
+    alpha = _angle_about(Rf, joint.axis)
+    return (Rf, None) if alpha is None else (sp.eye(3), alpha)
+
+
+def _unit_index(axis: tuple[float, float, float]) -> int | None:
+    """k when ``axis`` is +-e_k."""
+    nz = [k for k, v in enumerate(axis) if v != 0.0]
+    return nz[0] if len(nz) == 1 and abs(axis[nz[0]]) == 1.0 else None
 
 
 def _angle_about(R: sp.Matrix, axis: tuple[float, float, float]) -> float | None:
@@ -688,6 +730,9 @@ def dynamics(kin: Kinematics, standard_parameters: bool = False,
     """
     if part not in (None, *PARTS):
         raise ValueError(f"part must be one of {PARTS} or None, not {part!r}")
+    if standard_parameters and kin.reframed:
+        raise ValueError("standard parameters are defined in the chain's own link frames: "
+                         "derive the kinematics with reframe=False")
     n = kin.n
     pf = _ParamFactory(kin.parameters.symbolic)
     pf.values.update(dict(kin.parameters.values))

@@ -32,7 +32,7 @@ from .parameters import parameter_names
 
 def derive_standard(chain: Chain) -> Dynamics:
     """The derivation of ``chain`` with the 10 n standard parameters as symbols."""
-    return dynamics(kinematics(chain), standard_parameters=True)
+    return dynamics(kinematics(chain, reframe=False), standard_parameters=True)
 
 
 @dataclass(frozen=True)

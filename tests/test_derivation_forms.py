@@ -20,7 +20,7 @@ import pytest
 
 import generator
 from generator.casadi_functions import bias_of, core_expressions, jacobian_forms
-from generator.derive import derive
+from generator.derive import derive, kinematics
 
 pin = pytest.importorskip("pinocchio")
 from oracle import oracle_from_file  # noqa: E402
@@ -69,11 +69,11 @@ def forms(tmp_path_factory):
     chain = generator.read(path, tip="tool")
     dyn = derive(chain)
     core = core_expressions(dyn)
-    return dyn, core, oracle_from_file(path, tip="tool")
+    return dyn, core, oracle_from_file(path, tip="tool"), chain
 
 
 def test_every_form_matches_pinocchio(forms):
-    dyn, core, oracle = forms
+    dyn, core, oracle, _ = forms
     q_, qd_ = core.symbols["q"], core.symbols["qd"]
     env: dict = {}
     from generator.casadi_functions import translate_program
@@ -107,8 +107,11 @@ def test_every_form_matches_pinocchio(forms):
 
 def test_own_axis_rotations_are_folded(forms):
     """The rotations about a joint's own axis became angle shifts (the fold is exercised)."""
-    dyn, _, _ = forms
-    assert [i for i, _ in dyn.kinematics.shifted] == [1, 3, 5]
+    dyn, _, _, chain = forms
+    # in the URDF's own frames, the joints whose origins end in a rotation about their axis; in
+    # the modified DH frames the derivation uses (frames.reframed), those and any others
+    assert [i for i, _ in kinematics(chain, reframe=False).shifted] == [1, 3, 5]
+    assert {1, 3, 5} <= {i for i, _ in dyn.kinematics.shifted}
 
 
 @pytest.mark.parametrize("robot", ["prismatic_arm.yaml", "modified_prismatic.yaml", "odd_chain.yaml"])

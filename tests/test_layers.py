@@ -18,7 +18,7 @@ for layer, modules in enumerate([
     # 0 description: reading and validating robot files; shared light helpers
     ["errors", "escape", "locate", "transforms", "description", "dh", "urdf", "robots", "validate",
      "machine", "joint_law", "functions", "arith", "xacro_input", "mjcf", "urdf_writer",
-     "parameters", "argtypes", "arguments"],
+     "parameters", "argtypes", "arguments", "frames"],
     # 1 derivation (SymPy)
     ["program", "recursions", "derive"],
     # 2 emission (CasADi, templates, compiler)
@@ -39,7 +39,7 @@ for layer, modules in enumerate([
 # Modules whose module-level imports must not pull in the generator's heavy machinery.
 LIGHT = {"errors", "escape", "locate", "transforms", "description", "dh", "urdf", "robots", "validate",
          "machine", "joint_law", "functions", "arith", "manifest", "build", "model",
-         "__init__", "toolchain", "forked", "argtypes", "arguments"}
+         "__init__", "toolchain", "forked", "argtypes", "arguments", "frames"}
 HEAVY = {"sympy", "casadi", "jinja2", "mujoco", "xacro", "scipy", "matplotlib"}
 
 

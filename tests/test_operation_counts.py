@@ -28,7 +28,7 @@ from generator.derive import derive  # noqa: E402
 RECORDED: dict[str, dict[str, int]] = {
     "panda": {"fk": 143, "J": 161, "Jdot": 532, "M": 409, "C": 2798, "G": 95, "bias": 727, "inverse_dynamics": 747, "forward_dynamics": 1352, "all": 3364},
     "puma560": {"fk": 119, "J": 77, "Jdot": 394, "M": 205, "C": 1752, "G": 44, "bias": 361, "inverse_dynamics": 430, "forward_dynamics": 741, "all": 2116},
-    "sawyer": {"fk": 304, "J": 277, "Jdot": 678, "M": 991, "C": 3787, "G": 156, "bias": 1085, "inverse_dynamics": 1131, "forward_dynamics": 2295, "all": 4475},
+    "sawyer": {"fk": 229, "J": 233, "Jdot": 626, "M": 696, "C": 3243, "G": 134, "bias": 908, "inverse_dynamics": 948, "forward_dynamics": 1819, "all": 3900},
     "ur5": {"fk": 126, "J": 99, "Jdot": 395, "M": 204, "C": 1377, "G": 47, "bias": 386, "inverse_dynamics": 413, "forward_dynamics": 737, "all": 1735},
 }
 
