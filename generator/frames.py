@@ -1,31 +1,34 @@
-"""Joint frames of fewest operations: the chain re-expressed in modified Denavit-Hartenberg frames.
+"""Frames of fewer operations: a chain re-expressed in modified Denavit-Hartenberg frames.
 
-A URDF places each joint frame where its author found convenient, and writes the rotation from
-one joint frame to the next as roll, pitch and yaw. Three such angles that are all quarter turns
-cost nothing in the derivation (their sines and cosines are exact), but the same angles written
-as 1.57079632679 rad make every entry of the rotation a number, and every product through it a
-full one. Yet between two joint axes only two angles are physical: the twist between the axes
-and, along the later axis, the angle between the common normals before and after it (Craig,
-"Introduction to Robotics", 3rd ed., 2005, sec. 3.4). Everything else is the choice of frames.
+A URDF places each joint frame where its author found convenient and writes the rotation from
+one joint frame to the next as roll, pitch and yaw. Quarter turns cost nothing in the derivation
+(their sines and cosines are exact), but two of them written as 1.57079632679 rad make every
+entry of the rotation a number, and every product through it a full one. Yet between two joint
+axes only two angles are physical: the twist between the axes and, along the later axis, the
+angle between the common normals before and after it (Craig, "Introduction to Robotics", 3rd
+ed., 2005, sec. 3.4). Everything else is the choice of frames.
 
-:func:`reframed` chooses for every body a frame of the same link whose z axis is its joint's axis
-and whose x axis lies along the common normal to the next joint's axis (the modified DH frame),
-and re-expresses the chain in those frames: each joint's fixed transform becomes
+:func:`reframed` gives every body two frames of the same link, with z on its joint's axis and x
+on the common normal to the next joint's axis: the joint frame where the normal from the
+previous axis meets the axis, the link frame (the body's inertia) where the normal to the next
+axis does, a translation along the axis (``post``) between them. Each joint's fixed transform
+becomes
 
     origin_i = translation t_i, then Rz(phi_i) Rx(alpha_i) Rz(theta_i)
 
-with phi_i zero up to rounding (the previous x axis lies on the normal) and theta_i about the
-joint's own axis, which the derivation folds into the joint's angle (cos and sin of
-q_i + theta_i). What is left per joint is the twist Rx(alpha_i): two of its entries are zero
-whatever alpha is, and all four are exact at a quarter turn. The links' inertias are expressed in
-the new frames, the tool transform from the last one. The joint variables, their axes' senses,
-the base frame, gravity, every joint quantity and every physical output (M, C, G, the torques,
-the tip's pose, J, Jdot) are unchanged; only the internal frames differ, by rotations about and
-translations along the joints' own axes, which commute with the joints' motions.
+with phi_i zero up to rounding from the second joint on (the previous x axis lies on the normal)
+and theta_i about the joint's own axis, which the derivation folds into the joint's angle (cos
+and sin of q_i + theta_i, derive._fold). What is left is the twist Rx(alpha_i): two of its
+entries are zero whatever alpha is, and all four are exact at a quarter turn; t_i lies along
+the previous axis and the normal. The inertias are carried into the new link frames and the
+tool transform onto the last one. The joint variables and their senses, the base frame, gravity,
+the joint quantities and every output (M, C, G, the torques, the tip's pose, J, Jdot) are
+unchanged; only the internal frames differ, by rotations about and translations along the
+joints' own axes, which commute with the joints' motions.
 
-Only numbers move: the new parameters are computed in double precision, and the outputs agree
-with those of the chain as given to the rounding of the arithmetic (the tests compare both
-with Pinocchio on the chain as given).
+The new parameters are computed in double precision, so the outputs agree with those of the
+chain as given to the rounding of the arithmetic. derive.kinematics reframes a numeric
+derivation whose frames are not minimal already (:func:`frames_are_minimal`).
 """
 
 from __future__ import annotations
