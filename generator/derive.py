@@ -44,7 +44,7 @@ import numpy as np
 import sympy as sp
 
 from .description import Chain, Inertial, Joint
-from .frames import frames_are_minimal, reframed
+from .frames import axis_tail, derivation_chain
 from .parameters import LINK_PARAMETERS, link_parameters
 from .program import Program, ProgramBuilder
 from .recursions import Inertia, JointStep, Transform, cross, dot, force_cross, motion_cross
@@ -382,13 +382,13 @@ def kinematics(chain: Chain, symbolic: bool = False, reframe: bool = True) -> Ki
 
     symbolic: DH lengths (named steps) become symbols; otherwise every parameter is a number.
     reframe: a numeric derivation whose chain's frames are not minimal works in the modified DH
-    frames of frames.reframed (fewer operations; the same outputs to rounding); False keeps the
-    chain's own link frames, in which its standard inertial parameters are defined (the
-    regressor's derivation).
+    frames of frames.reframed (frames.derivation_chain: fewer operations, the same outputs to
+    rounding); False keeps the chain's own link frames, in which its standard inertial
+    parameters are defined (the regressor's derivation).
     """
     given = chain
-    if reframe and not symbolic and not frames_are_minimal(chain):
-        chain = reframed(chain)
+    if reframe and not symbolic:
+        chain = derivation_chain(chain)
     n = chain.n
     q = tuple(sp.Symbol(f"q{i + 1}", real=True) for i in range(n))
     qd = tuple(sp.Symbol(f"qd{i + 1}", real=True) for i in range(n))
@@ -641,27 +641,11 @@ def _fold(joint: Joint, Rf: sp.Matrix, pf: _ParamFactory) -> tuple[sp.Matrix, fl
     """
     if pf.symbolic or joint.kind != "revolute":
         return Rf, None
-    k = _unit_index(joint.axis)
-    if k is not None:
-        letter, sign = "xyz"[k], 1.0 if joint.axis[k] > 0 else -1.0
-        steps = joint.origin
-        end = len(steps)
-        while end and steps[end - 1].kind[1] == letter:
-            end -= 1
-        tail = steps[end:]
-        angle = sum(s.value for s in tail if s.kind[0] == "r")
-        if any(s.kind[0] == "r" for s in tail):
-            rest = steps[:end] + tuple(s for s in tail if s.kind[0] == "t")
-            R_rest, _ = fixed_transform(rest, pf)
-            return R_rest, sign * angle
+    tail = axis_tail(joint.origin, joint.axis)
+    if tail is not None:
+        return fixed_transform(tail[0], pf)[0], tail[1]
     alpha = _angle_about(Rf, joint.axis)
     return (Rf, None) if alpha is None else (sp.eye(3), alpha)
-
-
-def _unit_index(axis: tuple[float, float, float]) -> int | None:
-    """k when ``axis`` is +-e_k."""
-    nz = [k for k, v in enumerate(axis) if v != 0.0]
-    return nz[0] if len(nz) == 1 and abs(axis[nz[0]]) == 1.0 else None
 
 
 def _angle_about(R: sp.Matrix, axis: tuple[float, float, float]) -> float | None:

@@ -28,7 +28,7 @@ joints' own axes, which commute with the joints' motions.
 
 The new parameters are computed in double precision, so the outputs agree with those of the
 chain as given to the rounding of the arithmetic. derive.kinematics reframes a numeric
-derivation whose frames are not minimal already (:func:`frames_are_minimal`).
+derivation whose frames are not minimal already (:func:`derivation_chain`).
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from dataclasses import replace
 import numpy as np
 
 from .description import Chain, Inertial
-from .transforms import Step, steps_matrix
+from .transforms import EXACT_ANGLE_TOL, Step, steps_matrix
 
 # A direction or length below this is zero: the common normal of two axes closer to parallel
 # than this (sine of their angle) is not unique, and one through the current origin is taken.
@@ -73,18 +73,18 @@ def _closest(a: np.ndarray, o: np.ndarray, u: np.ndarray, limit: float
     ``o`` along ``u`` (both unit), and the normal's direction (either sense); None when the axes are
     parallel (no unique normal) or so nearly parallel that the foot lies beyond ``limit`` [m]
     (a frame that far would cost the products' precision)."""
-    b_ = float(a @ u)
-    denom = 1.0 - b_ * b_
-    if float(np.linalg.norm(np.cross(a, u))) < PARALLEL_TOL:
+    # 1 - (a.u)^2 as |a x u|^2: the former rounds to 0 for axes within 1.5e-8 rad of parallel
+    x = np.cross(a, u)
+    sine = float(np.linalg.norm(x))
+    if sine < PARALLEL_TOL:
         return None
-    d, e = float(-(a @ o)), float(-(u @ o))
-    t = (b_ * e - d) / denom
+    b_, d, e = float(a @ u), float(-(a @ o)), float(-(u @ o))
+    t = (b_ * e - d) / (sine * sine)
     if abs(t) > limit:
         return None
     # the normal's direction from the cross product (well conditioned, unlike the difference
     # of the feet on nearly intersecting axes); its sense is chosen by the caller
-    x = np.cross(a, u)
-    return t, x / np.linalg.norm(x)
+    return t, x / sine
 
 
 def _axes_of(a: np.ndarray, o: np.ndarray, u: np.ndarray, limit: float) -> np.ndarray:
@@ -186,9 +186,51 @@ def _inertial(link: Inertial, T: np.ndarray) -> Inertial:
                      float(I[1, 2]), float(I[2, 2])))
 
 
+def axis_tail(steps: tuple[Step, ...], axis: tuple[float, float, float]
+              ) -> tuple[tuple[Step, ...], float] | None:
+    """``steps`` without the rotations about the joint axis at their end, and those rotations'
+    angle about ``axis`` (which must be +-e_k); None when the axis is not one or the steps do
+    not end in such a rotation. Translations along the axis among them stay (they commute with
+    the rotations); the revolute joint's angle absorbs the angle (derive._fold)."""
+    nz = [k for k, v in enumerate(axis) if v != 0.0]
+    if len(nz) != 1 or abs(axis[nz[0]]) != 1.0:
+        return None
+    letter, sign = "xyz"[nz[0]], 1.0 if axis[nz[0]] > 0 else -1.0
+    end = len(steps)
+    while end and steps[end - 1].kind[1] == letter:
+        end -= 1
+    tail = steps[end:]
+    if not any(s.kind[0] == "r" for s in tail):
+        return None
+    rest = steps[:end] + tuple(s for s in tail if s.kind[0] == "t")
+    return rest, sign * sum(s.value for s in tail if s.kind[0] == "r")
+
+
+def derivation_chain(chain: Chain) -> Chain:
+    """The chain the numeric derivation works on: :func:`reframed` where the frames are not
+    minimal and the new ones represent the chain to rounding, else ``chain`` itself.
+
+    The derivation takes every angle within transforms.EXACT_ANGLE_TOL of a quarter turn as that
+    quarter turn (a rule for the angles a description writes). A reframed angle that lands
+    farther than rounding (ANGLE_TOL) but within that tolerance from a quarter turn would be
+    changed by it, so such a chain keeps its own frames.
+    """
+    if frames_are_minimal(chain):
+        return chain
+    new = reframed(chain)
+    for steps in [j.origin for j in new.joints] + [new.tool]:
+        for step in steps:
+            if step.kind[0] == "r":
+                off = abs(step.value - round(step.value / (math.pi / 2)) * (math.pi / 2))
+                if ANGLE_TOL < off <= EXACT_ANGLE_TOL:
+                    return chain
+    return new
+
+
 def frames_are_minimal(chain: Chain) -> bool:
-    """True when every fixed rotation between consecutive joint frames is one about a coordinate
-    axis, quarter turns aside: at most four of its entries are other than 0 and +-1.
+    """True when every fixed rotation between consecutive joint frames, without the rotation about
+    a revolute joint's own axis that ends it (the joint's angle absorbs that), is one about a
+    coordinate axis, quarter turns aside: at most four of its entries are other than 0 and +-1.
 
     Such frames are what reframed() would give up to quarter turns, and the counts said to keep
     them: on the shipped and example URDFs and DH tables whose frames are minimal, the modified
@@ -200,7 +242,9 @@ def frames_are_minimal(chain: Chain) -> bool:
     """
     before: tuple[Step, ...] = ()
     for joint in chain.joints:
-        R = steps_matrix(before + joint.origin)[:3, :3]
+        steps = before + joint.origin
+        tail = axis_tail(steps, joint.axis) if joint.kind == "revolute" else None
+        R = steps_matrix(tail[0] if tail is not None else steps)[:3, :3]
         if int(np.sum((R != 0.0) & (np.abs(R) != 1.0))) > 4:
             return False
         before = joint.post

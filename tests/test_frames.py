@@ -20,7 +20,7 @@ import generator
 from generator.casadi_functions import build_functions
 from generator.derive import dynamics, kinematics
 from generator.description import Chain, Inertial, Joint
-from generator.frames import frames_are_minimal, reframed
+from generator.frames import derivation_chain, frames_are_minimal, reframed
 from generator.reference import ReferenceModel
 from generator.transforms import EXACT_ANGLE_TOL, Step, steps_matrix, xyz_rpy_steps
 
@@ -178,3 +178,59 @@ def test_derivation_reframes_only_frames_that_are_not_minimal(name: str, minimal
     chain = generator.read(name)
     assert frames_are_minimal(chain) is minimal
     assert kinematics(chain).reframed is not minimal
+
+
+_I = Inertial(1.0, (0.1, 0.0, 0.0), (0.1, 0.0, 0.0, 0.1, 0.0, 0.1))
+
+
+def test_axes_parallel_to_within_1e_8_rad() -> None:
+    """Joint 2's axis 3.2e-9 rad from parallel to joint 1's (a quarter turn written 1.57079633):
+    a common normal's foot from 1 - (a.u)^2 divided by zero there; the derivation goes through
+    and agrees with the chain's own frames."""
+    chain = Chain("near", "urdf", (
+        Joint("j1", "revolute", xyz_rpy_steps([0, 0, 0.1], [0, 0, 0]), (0.0, 0.0, 1.0)),
+        Joint("j2", "revolute", xyz_rpy_steps([0.2, 0, 0.1], [-1.57079633, 0, 0.3]), (0.0, 1.0, 0.0)),
+        Joint("j3", "revolute", xyz_rpy_steps([0.3, 0, 0], [1.57079632679, 0, 1.57079632679]),
+              (0.0, 0.0, 1.0)),
+    ), (_I, _I, _I), xyz_rpy_steps([0.1, 0, 0], [0, 0, 0]))
+    _agree(ReferenceModel(chain), ReferenceModel(reframed(chain)), np.random.default_rng(2), 3)
+    assert kinematics(chain).reframed
+    names = ("fk", "J", "M", "C")
+    a = build_functions(dynamics(kinematics(chain, reframe=False)), names)
+    b = build_functions(dynamics(kinematics(chain)), names)
+    q, qd = np.array([0.3, -0.4, 1.1]), np.array([0.5, 0.2, -0.7])
+    for name in names:
+        args = [q, qd][:a[name].function.n_in()]
+        np.testing.assert_allclose(np.array(b[name].function(*args)), np.array(a[name].function(*args)),
+                                   rtol=0, atol=1e-13)
+
+
+def test_reframed_angles_the_derivation_would_round_keep_the_frames() -> None:
+    """The derivation takes angles within EXACT_ANGLE_TOL of a quarter turn as exact. A reframed
+    angle 6e-13 rad from -pi/2 (not rounding residue) would move a 1000 m tool by 6e-10 m, so
+    this chain keeps its own frames."""
+    chain = Chain("band", "urdf", (Joint("j1", "prismatic", (Step("ry", 0.4), Step("rz", 0.2 + 6e-13),
+                                                              Step("rz", -0.2)), (0.0, 0.0, 1.0)),),
+                  (_I,), tool=(Step("tx", 1000.0),))
+    assert not frames_are_minimal(chain)
+    theta = [s.value for s in reframed(chain).joints[0].origin if s.kind == "rz"][-1]
+    assert 1e-14 < abs(abs(theta) - math.pi / 2) <= EXACT_ANGLE_TOL
+    assert derivation_chain(chain) is chain
+    assert not kinematics(chain).reframed
+
+
+def test_dh_offsets_about_the_joint_axis_are_minimal() -> None:
+    """A modified DH table's origin Rx(alpha) Tx(a) Rz(theta) Tz(d) with generic alpha and theta:
+    the joint's angle absorbs theta, so the frames are minimal and kept."""
+    steps = (Step("rx", 0.7), Step("tx", 0.2), Step("rz", 0.3), Step("tz", 0.1))
+    chain = Chain("dh", "dh-modified", (Joint("j1", "revolute", (), (0.0, 0.0, 1.0)),
+                                        Joint("j2", "revolute", steps, (0.0, 0.0, 1.0))), (_I, _I))
+    assert frames_are_minimal(chain)
+
+
+def test_latex_document_shows_the_chain_s_own_frames() -> None:
+    """The numeric document prints link transforms beside the description's steps."""
+    from generator.latex.context import build_context
+    chain = generator.read("sawyer")
+    assert kinematics(chain).reframed
+    assert not build_context(chain, symbolic=False).kin.reframed

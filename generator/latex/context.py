@@ -86,7 +86,8 @@ class Context:
 
 
 def _make_context(chain: Chain, symbolic: bool, closed: bool | None = None) -> Context:
-    kin = kinematics(chain, symbolic=symbolic)
+    # the chain's own link frames: the document prints their transforms beside the description
+    kin = kinematics(chain, symbolic=symbolic, reframe=False)
     dyn = dynamics(kin)
     sc: dict[sp.Symbol, tuple[str, int]] = {}
     for s, e in dyn.program.assignments:
