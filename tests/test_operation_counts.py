@@ -26,6 +26,7 @@ from generator.derive import derive  # noqa: E402
 
 # Recorded with CasADi 3.8.2 from this repository's derivation (see the module docstring).
 RECORDED: dict[str, dict[str, int]] = {
+    "baxter_left": {"fk": 223, "J": 226, "Jdot": 662, "M": 745, "C": 3403, "G": 122, "bias": 954, "inverse_dynamics": 1000, "forward_dynamics": 1927, "all": 4115},
     "panda": {"fk": 143, "J": 161, "Jdot": 532, "M": 409, "C": 2798, "G": 95, "bias": 727, "inverse_dynamics": 747, "forward_dynamics": 1352, "all": 3364},
     "puma560": {"fk": 119, "J": 77, "Jdot": 394, "M": 205, "C": 1752, "G": 44, "bias": 361, "inverse_dynamics": 430, "forward_dynamics": 741, "all": 2116},
     "sawyer": {"fk": 229, "J": 233, "Jdot": 626, "M": 696, "C": 3243, "G": 134, "bias": 908, "inverse_dynamics": 948, "forward_dynamics": 1819, "all": 3900},
