@@ -51,13 +51,10 @@ LENGTH_TOL = 1e-14
 ANGLE_TOL = 1e-14
 
 
-def _rotation_taking_z_to(a: np.ndarray, x_hint: np.ndarray | None) -> np.ndarray:
+def _rotation_taking_z_to(a: np.ndarray, x_hint: np.ndarray) -> np.ndarray:
     """A rotation whose third column is the unit vector ``a`` and whose first column is the
     part of ``x_hint`` perpendicular to ``a`` (any perpendicular when that is zero)."""
-    if x_hint is not None:
-        x = x_hint - (x_hint @ a) * a
-    else:
-        x = np.zeros(3)
+    x = x_hint - (x_hint @ a) * a
     if np.linalg.norm(x) < PARALLEL_TOL:
         # the coordinate axis least aligned with a, made perpendicular
         e = np.eye(3)[int(np.argmin(np.abs(a)))]
@@ -87,10 +84,10 @@ def _closest(a: np.ndarray, o: np.ndarray, u: np.ndarray, limit: float
     return t, x / sine
 
 
-def _axes_of(a: np.ndarray, o: np.ndarray, u: np.ndarray, limit: float) -> np.ndarray:
+def _axes_of(a: np.ndarray, o: np.ndarray, found: tuple[float, np.ndarray] | None) -> np.ndarray:
     """The modified DH axes on the axis through 0 along ``a`` for the next axis through ``o``
-    along ``u``: z along a, x along their common normal (for parallel axes, the one through 0)."""
-    found = _closest(a, o, u, limit)
+    (``found``: _closest of the two): z along a, x along their common normal (for parallel
+    axes, the one through 0)."""
     if found is None:
         x = o - (o @ a) * a
         x = _nearer(x, a) if np.linalg.norm(x) >= PARALLEL_TOL else np.array([1.0, 0.0, 0.0])
@@ -233,8 +230,9 @@ def frames_are_minimal(chain: Chain) -> bool:
     coordinate axis, quarter turns aside: at most four of its entries are other than 0 and +-1.
 
     Such frames are what reframed() would give up to quarter turns, and the counts said to keep
-    them: on the shipped and example URDFs and DH tables whose frames are minimal, the modified
-    DH frames saved operations on some functions and cost them on others (ur5 M 204 -> 204, C
+    them (`python bench/frames.py`): on the shipped and example URDFs and DH tables whose frames
+    are minimal, the modified DH frames saved operations on some functions and cost them on
+    others (ur5 M 204 -> 204, C
     1377 -> 1370, all 1735 -> 1740; xarm7 M 752 -> 798, whose quarter turns of 1.5708 put the
     normals' feet micrometres off the joint origins; ur10 M 213 -> 202, J 97 -> 107). Where a
     rotation combines turns about two or three axes (sawyer's and baxter's 1.57079632679 rad
@@ -281,8 +279,8 @@ def reframed(chain: Chain) -> Chain:
         t_next = t_prev
         if i + 1 < n:
             o, u = F[i + 1][:3, 3], F[i + 1][:3, :3] @ axes[i + 1]
-            R = _axes_of(axes[i], o, u, limit)
             found = _closest(axes[i], o, u, limit)
+            R = _axes_of(axes[i], o, found)
             t_next = found[0] if found is not None else t_prev
         else:
             R = _rotation_taking_z_to(axes[i], np.array([1.0, 0.0, 0.0]))

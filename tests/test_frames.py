@@ -86,7 +86,7 @@ def test_inexact_quarter_turns_leave_only_the_twist() -> None:
     before: tuple[Step, ...] = ()
     given = []
     for joint in chain.joints:
-        given.append(inexact(np.round(steps_matrix(before + joint.origin)[:3, :3], 300)))
+        given.append(inexact(steps_matrix(before + joint.origin)[:3, :3]))
         before = joint.post
     assert max(given) >= 5
     for joint in reframed(chain).joints[1:]:
