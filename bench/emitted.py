@@ -14,7 +14,7 @@ of bench/scaling.py:
   vector at entry (robotgen_sincos, emit._batch_trig, whatever the function's size) against the
   same emission with one call per sine and cosine, timed the same way, with each function's
   operation count (emit._BATCH_MAX_OPS, the size up to which builds batch, was chosen from it).
-* **J's forms**: the four forms of J the derivation builds (casadi_functions.quickest_index picks one
+* **J's forms**: the five forms of J the derivation builds (casadi_functions.quickest_index picks one
   by operations plus critical path), each emitted alone and timed paired against the form of
   fewest operations; with each form's operations and critical path.
 * **reassociation**: every function emitted from the derivation with and without
@@ -113,7 +113,7 @@ def batch_change(chain, repeats: int) -> dict[str, tuple[float, int]]:
 
 
 JACOBIAN_FORMS = ("base axes, arms summed", "link 1 axes, arms summed", "base axes, from the tip",
-                  "link 1 axes, from the tip")
+                  "link 1 axes, from the tip", "base axes, scaled columns")
 
 
 def time_jacobian_forms(chain, repeats: int) -> list[tuple[str, int, float, float, bool]]:
@@ -191,7 +191,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     sections = set(args.sections.split(","))
     with tempfile.TemporaryDirectory() as tmp:
-        rows = [(Path(r).stem if r.endswith(".yaml") else r, r) for r in args.robots]
+        rows = [(Path(r).stem if r.endswith((".yaml", ".urdf")) else r, r) for r in args.robots]
         for n in [int(x) for x in args.chains.split(",") if x]:
             path = Path(tmp) / f"chain{n}.yaml"
             path.write_text(scaling.chain_yaml(n))

@@ -16,6 +16,7 @@ import sympy as sp
 
 from . import joint_law, latency
 from .derive import Dynamics, Kinematics, jacobian_from_tip
+from .scaled import jacobian_scaled
 from .errors import BuildError
 from .functions import FUNCTIONS, Dims, FunctionDef, dimensions
 from .program import Backend, UnsupportedExpression, power_by_products, walk
@@ -173,13 +174,15 @@ def _fewest_operations(inputs: list[ca.SX], candidates: list[ca.SX], index: bool
 
 def jacobian_forms(kin: Kinematics, env: dict[sp.Symbol, ca.SX],
                    mat: Callable[[sp.MatrixBase], ca.SX]) -> list[ca.SX]:
-    """J's four forms: arms summed in base axes, in link frame 1's, and from the tip in either
-    (derive.jacobian_from_tip, whose program is translated into ``env`` here; ``mat`` is
-    translate_program's translator over ``env``)."""
+    """J's five forms: arms summed in base axes, in link frame 1's, from the tip in either
+    (derive.jacobian_from_tip), and in base axes with the rotations in scaled columns
+    (scaled.jacobian_scaled); the programs of the last three are translated into ``env`` here
+    (``mat`` is translate_program's translator over ``env``)."""
     program, tip_forms = jacobian_from_tip(kin)
-    for sym, expr in program.assignments:
+    scaled_program, scaled_form = jacobian_scaled(kin)
+    for sym, expr in program.assignments + scaled_program.assignments:
         env[sym] = _translate(expr, env)
-    return [mat(kin.J), mat(kin.J_local), *map(mat, tip_forms)]
+    return [mat(kin.J), mat(kin.J_local), *map(mat, tip_forms), mat(scaled_form)]
 
 
 def quickest_index(inputs: list[ca.SX], candidates: list[ca.SX]) -> int:
@@ -189,7 +192,7 @@ def quickest_index(inputs: list[ca.SX], candidates: list[ca.SX]) -> int:
     forms differ more in their longest chain of dependent operations than in their number (the
     arms summed from the tip after the last link's pose, or formed in the joints' axes alongside
     it), and the two weigh about alike in their native times. `python bench/emitted.py
-    --sections forms` times the four forms side by side (paired native samples): the sum picks the
+    --sections forms` times the forms side by side (paired native samples): the sum picks the
     fastest form or one within 1 % of it on panda, ur5, sawyer, baxter_left, xarm7 (as written and
     with its angles snapped) and the 20-joint chain; the fewest operations alone would take
     a form 1.32x slower on baxter_left, the shortest path alone one 1.08x slower on xarm7. On the
@@ -230,7 +233,7 @@ def one_angle_polynomial(dyn: Dynamics) -> sp.Matrix | None:
 
 # The core functions by the half of the derivation a build translates them with (derive.PARTS):
 # the base-frame composite bodies, or the joint-frame recursions. fk, J and Jdot need only the
-# kinematics, which both halves hold; J, whose four forms are compared (jacobian_forms), goes
+# kinematics, which both halves hold; J, whose five forms are compared (jacobian_forms), goes
 # with the joint half, so that the two processes of a build take about equally long.
 PART_FUNCTIONS = {"world": ("fk", "Jdot", "C", "all"),
                   "joint": ("J", "M", "G", "bias", "inverse_dynamics", "forward_dynamics")}

@@ -1,7 +1,8 @@
 """Every alternative form of a quantity the derivation builds agrees with Pinocchio.
 
 The emitted functions use whichever form is cheapest (J, Jdot and fk in base-frame or
-link-frame-1 axes, J's arms also from the tip in joint axes in either,
+link-frame-1 axes, J's arms also from the tip in joint axes in either, or with the rotations
+in scaled columns (generator/scaled.py),
 G from joint-frame first moments, M and G of ``all`` from the composite bodies of C, the
 dynamics in link frame 1's axes, fixed rotations about a joint's own axis folded into its
 angle). Each form is checked here on its own, from the CasADi expressions (nothing compiled),
@@ -82,9 +83,9 @@ def test_every_form_matches_pinocchio(forms):
         env[dyn.qdd[i]] = core.symbols["qdd"][i]
     mat = translate_program(dyn, env)
     kin = dyn.kinematics
-    _, _, J_tip, J_tip_local = jacobian_forms(kin, env, mat)
+    _, _, J_tip, J_tip_local, J_scaled = jacobian_forms(kin, env, mat)
     exprs = {"J": mat(kin.J), "J_local": mat(kin.J_local), "J_tip": J_tip,
-             "J_tip_local": J_tip_local, "Jdot": mat(kin.Jdot), "fk": mat(kin.fk),
+             "J_tip_local": J_tip_local, "J_scaled": J_scaled, "Jdot": mat(kin.Jdot), "fk": mat(kin.fk),
              "Jdot_local": mat(kin.Jdot_local), "fk_local": mat(kin.fk_local),
              "M": mat(dyn.M), "M_shared": mat(dyn.M_shared), "C": mat(dyn.C), "G": mat(dyn.G),
              "G_shared": mat(dyn.G_shared), "bias": bias_of(mat(dyn.rigid_tau), core.symbols["qdd"])}
@@ -95,7 +96,7 @@ def test_every_form_matches_pinocchio(forms):
         q, qd = rng.uniform(-2, 2, kin.n), rng.uniform(-2, 2, kin.n)
         got = dict(zip(exprs, f(q, qd)))
         ref = {"J": oracle.J(q), "J_local": oracle.J(q), "J_tip": oracle.J(q), "J_tip_local": oracle.J(q),
-               "Jdot": oracle.Jdot(q, qd), "fk": oracle.fk(q),
+               "J_scaled": oracle.J(q), "Jdot": oracle.Jdot(q, qd), "fk": oracle.fk(q),
                "Jdot_local": oracle.Jdot(q, qd), "fk_local": oracle.fk(q),
                "M": oracle.M(q), "M_shared": oracle.M(q), "C": oracle.C(q, qd), "G": oracle.G(q),
                "G_shared": oracle.G(q), "bias": oracle.rnea(q, qd, np.zeros(kin.n))}
@@ -116,7 +117,7 @@ def test_own_axis_rotations_are_folded(forms):
 
 @pytest.mark.parametrize("robot", ["prismatic_arm.yaml", "modified_prismatic.yaml", "odd_chain.yaml"])
 def test_jacobian_forms_on_dh_arms(robot):
-    """J's four forms on DH arms with prismatic joints, offsets, base and tool transforms."""
+    """J's five forms on DH arms with prismatic joints, offsets, base and tool transforms."""
     path = Path(__file__).resolve().parent / "data" / robot
     dyn = derive(generator.read(path))
     kin = dyn.kinematics

@@ -20,7 +20,7 @@ for layer, modules in enumerate([
      "machine", "joint_law", "functions", "arith", "xacro_input", "mjcf", "urdf_writer",
      "parameters", "argtypes", "arguments", "frames"],
     # 1 derivation (SymPy)
-    ["program", "recursions", "derive"],
+    ["program", "recursions", "derive", "scaled"],
     # 2 emission (CasADi, templates, compiler)
     ["latency", "casadi_functions", "regressor", "base_parameters", "groups", "task_space", "render", "toolchain",
      "emit", "c_api",
