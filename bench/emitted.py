@@ -14,9 +14,10 @@ of bench/scaling.py:
   vector at entry (robotgen_sincos, emit._batch_trig, whatever the function's size) against the
   same emission with one call per sine and cosine, timed the same way, with each function's
   operation count (emit._BATCH_MAX_OPS, the size up to which builds batch, was chosen from it).
-* **J's forms**: the five forms of J the derivation builds (casadi_functions.quickest_index picks one
-  by operations plus critical path), each emitted alone and timed paired against the form of
-  fewest operations; with each form's operations and critical path.
+* **J's forms**: the five forms of J the derivation builds (four where no column needs a scale;
+  casadi_functions.quickest_index picks one by operations plus critical path), each emitted
+  alone and timed paired against the form of fewest operations; with each form's operations
+  and critical path.
 * **reassociation**: every function emitted from the derivation with and without
   generator/latency.py's pass (otherwise the same emission and flags), timed the same way; with
   the operation counts and the latency model's critical path (latency.critical_path) of both.
@@ -126,6 +127,10 @@ def time_jacobian_forms(chain, repeats: int) -> list[tuple[str, int, float, floa
     mat = translate_program(dyn, env)
     spec = build_functions(dyn)["J"]
     forms = jacobian_forms(kin, env, mat)
+    # where every scale is 1 the scaled form is the base one itself: listed once
+    keep = [k for k, y in enumerate(forms) if all(y is not x for x in forms[:k])]
+    names = [JACOBIAN_FORMS[k] for k in keep]
+    forms = [forms[k] for k in keep]
     functions = [ca.Function(spec.function.name(), [q], [ca.densify(y)], spec.function.name_in(),
                              spec.function.name_out(), {"cse": True}) for y in forms]
     ops = [count_operations(f) for f in functions]
@@ -146,7 +151,7 @@ def time_jacobian_forms(chain, repeats: int) -> list[tuple[str, int, float, floa
             if k != fewest:
                 a, b = paired(libs[k], chain.name, libs[fewest], chain.name, ["J"], repeats)
                 times[k] = a["J"] / b["J"]
-    return [(JACOBIAN_FORMS[k], ops[k], paths[k], times[k], is_chosen[k]) for k in range(len(functions))]
+    return [(names[k], ops[k], paths[k], times[k], is_chosen[k]) for k in range(len(functions))]
 
 
 def reassociation(chain, repeats: int) -> dict[str, tuple[float, int, int, float, float]]:

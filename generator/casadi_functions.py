@@ -177,12 +177,15 @@ def jacobian_forms(kin: Kinematics, env: dict[sp.Symbol, ca.SX],
     """J's five forms: arms summed in base axes, in link frame 1's, from the tip in either
     (derive.jacobian_from_tip), and in base axes with the rotations in scaled columns
     (scaled.jacobian_scaled); the programs of the last three are translated into ``env`` here
-    (``mat`` is translate_program's translator over ``env``)."""
+    (``mat`` is translate_program's translator over ``env``). Where no scale differs from 1
+    (every twist exact), the fifth is the first itself, the same object, which quickest_index
+    weighs once."""
     program, tip_forms = jacobian_from_tip(kin)
-    scaled_program, scaled_form = jacobian_scaled(kin)
-    for sym, expr in program.assignments + scaled_program.assignments:
+    scaled = jacobian_scaled(kin, only_if_scaled=True)
+    for sym, expr in program.assignments + (scaled[0].assignments if scaled else ()):
         env[sym] = _translate(expr, env)
-    return [mat(kin.J), mat(kin.J_local), *map(mat, tip_forms), mat(scaled_form)]
+    forms = [mat(kin.J), mat(kin.J_local), *map(mat, tip_forms)]
+    return forms + [mat(scaled[1]) if scaled else forms[0]]
 
 
 def quickest_index(inputs: list[ca.SX], candidates: list[ca.SX]) -> int:
@@ -198,8 +201,14 @@ def quickest_index(inputs: list[ca.SX], candidates: list[ca.SX]) -> int:
     a form 1.32x slower on baxter_left, the shortest path alone one 1.08x slower on xarm7. On the
     7-joint chain, in later runs (after the sines' batch changed), it takes one 5-6 % slower than
     the fastest (both 86 cycles long; 140 operations against 149), which neither count predicts."""
-    functions = [ca.Function("candidate", inputs, [ca.densify(y)], {"cse": True}) for y in candidates]
-    scores = [count_operations(f) + latency.critical_path(f) for f in functions]
+    first = [next(i for i, x in enumerate(candidates) if x is y) for y in candidates]
+    scores: list[float] = []
+    for i, y in enumerate(candidates):
+        if first[i] < i:                    # the same object again: weighed once, never picked
+            scores.append(float("inf"))
+            continue
+        f = ca.Function("candidate", inputs, [ca.densify(y)], {"cse": True})
+        scores.append(count_operations(f) + latency.critical_path(f))
     return scores.index(min(scores))
 
 

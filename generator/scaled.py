@@ -142,10 +142,13 @@ def _step(C: list[sp.Matrix], d: Scales, K: sp.Matrix, new: Scales, b: ProgramBu
     return cols
 
 
-def jacobian_scaled(kin: Kinematics) -> tuple[Program, sp.ImmutableMatrix]:
+def jacobian_scaled(kin: Kinematics, only_if_scaled: bool = False
+                    ) -> tuple[Program, sp.ImmutableMatrix] | None:
     """J (rows [v_tip; w], base axes) with the link rotations in scaled columns, and the
     assignments it adds after the kinematics' program (names u<k>). The arms p_e - o_i are
-    summed from the tip, as in derive.kinematics."""
+    summed from the tip, as in derive.kinematics. With ``only_if_scaled``, None where every
+    scale is 1: the form is then the base one (kin.J), and building it again would take most of
+    the 0.04-0.08 s this function takes on a 7-joint arm (the plan takes 1 ms)."""
     chain, n = kin.chain, kin.n
     pf = _ParamFactory(kin.parameters.symbolic)
     pf.values.update(dict(kin.parameters.values))
@@ -165,6 +168,8 @@ def jacobian_scaled(kin: Kinematics) -> tuple[Program, sp.ImmutableMatrix]:
         offsets.append((pfix, local_p))
     axis_columns = [tuple(k for k in range(3) if joint.axis[k] != 0) for joint in chain.joints]
     scales = plan(steps, [c for cols in axis_columns for c in (cols, ())])
+    if only_if_scaled and all(v == 1.0 for d in scales for v in d):
+        return None
 
     C = [sp.Matrix([1, 0, 0]), sp.Matrix([0, 1, 0]), sp.Matrix([0, 0, 1])]
     d: Scales = (1.0, 1.0, 1.0)

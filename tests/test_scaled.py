@@ -111,6 +111,30 @@ def test_scaled_form_takes_fewer_operations_through_inexact_twists(twists):
     assert count_operations(scaled) <= count_operations(base) - 8
 
 
+def _jacobian_forms(chain: Chain):
+    from generator.casadi_functions import jacobian_forms, translate_program
+    from generator.derive import derive
+    dyn = derive(chain)
+    kin = dyn.kinematics
+    q = ca.SX.sym("q", kin.n)
+    env = {kin.q[i]: q[i] for i in range(kin.n)}
+    env.update({s: ca.SX.sym("x") for s in (*kin.qd, *dyn.qdd, *dyn.rhs)})
+    return q, jacobian_forms(kin, env, translate_program(dyn, env))
+
+
+def test_the_fifth_form_is_built_only_where_a_scale_differs_from_one(twists):
+    """Where every twist is exact (panda) no scale differs from 1 and the scaled form would be the
+    base one: jacobian_forms hands the base form's own object, which quickest_index weighs once
+    and never picks; through inexact twists the scaled form is built and is the quickest."""
+    from generator.casadi_functions import quickest_index
+    assert jacobian_scaled(kinematics(generator.read("panda")), only_if_scaled=True) is None
+    q, forms = _jacobian_forms(generator.read("panda"))
+    assert forms[4] is forms[0] and quickest_index([q], forms) != 4
+    q, forms = _jacobian_forms(twists[1])
+    assert all(forms[4] is not f for f in forms[:4])
+    assert quickest_index([q], forms) == 4
+
+
 def test_scales_stay_within_their_range_and_axes_stay_exact() -> None:
     """plan on xarm7-like steps: the columns held exact are 1; every scale in [LOW, HIGH]; some
     differ from 1 (the twists' sines)."""
