@@ -10,12 +10,15 @@ With the scales right, a twist costs 6 multiplications instead of 12, at the pri
 scalar product or two in the joint's rotation (cos q_i times a constant).
 
 The scales are chosen by a beam search over the whole chain (``plan``), on a cost model that
-counts the vector and scalar multiplications of each step; the columns that give an axis z_i,
-which J outputs, are carried exactly, and the other columns reach J only through the constant
-offsets between the joints, into which their scales fold for free. Scales stay within
-[1/8, 8], so that no column is carried at a magnitude far from its own. The form is one of the
-candidates of casadi_functions.jacobian_forms, emitted only where it is the quickest; on
-frames whose twists are exact every scale stays 1 and the form is the base one.
+counts the vector and scalar multiplications of each step. The columns that give an axis z_i,
+which J outputs, are held at scale 1 (J would be right with any scale, but every z_i would
+cost a product more); the other columns reach J only through the offsets between the joints,
+whose expanded terms are numbers times cos q, sin q or q, so that a scale folds into the
+numbers for free (with numeric parameters, the only ones emitted; the plan does not count the
+offsets). Scales stay within [1/8, 8], so that no column is carried at a magnitude far from its
+own: a carried column's norm is 1/d_k. The form is one of the candidates of
+casadi_functions.jacobian_forms, emitted only where it is the quickest; on frames whose twists
+are exact every scale stays 1, the form is the base one, and it is not built.
 """
 
 from __future__ import annotations
@@ -37,7 +40,8 @@ Scales = tuple[float, float, float]
 
 def _coefficient(K: sp.Matrix, j: int, k: int, dj: float, dk: float) -> sp.Expr:
     """Entry (j, k) of diag(d) K diag(d')^-1: K_jk d_j / d'_k, exactly +-1 times K_jk's
-    expression when the scales cancel."""
+    expression when the scales cancel, and a plain +-symbol when they cancel a single term's
+    constant (0.8 sin q at d_j / d'_k = 1.25), as _cost counts it."""
     x, r = K[j, k], dj / dk
     if x == 0:
         return sp.Integer(0)
@@ -46,7 +50,11 @@ def _coefficient(K: sp.Matrix, j: int, k: int, dj: float, dk: float) -> sp.Expr:
         return sp.Integer(1 if v > 0 else -1) if abs(abs(v) - 1.0) <= _ONE else exact(v)
     if abs(abs(r) - 1.0) <= _ONE:
         return sp.expand(x if r > 0 else -x)
-    return sp.expand(x * exact(r))
+    y = sp.expand(x * exact(r))
+    c, rest = y.as_coeff_Mul()                       # c * symbol whose c the scales made +-1
+    if rest.is_Symbol and abs(abs(float(c)) - 1.0) <= _ONE:
+        return rest if c > 0 else -rest
+    return y
 
 
 def _entries(K: sp.Matrix) -> list[list[tuple[int, float]]]:

@@ -135,6 +135,21 @@ def test_the_fifth_form_is_built_only_where_a_scale_differs_from_one(twists):
     assert quickest_index([q], forms) == 4
 
 
+def test_a_scale_that_cancels_a_single_terms_constant_leaves_the_plain_symbol() -> None:
+    """_cost counts c sin q at d_j / d'_k = 1 / c as free; _coefficient must then emit sin q
+    itself, not a number next to 1 times it (0.8 * 1.25 as SymPy floats is 1.0000000000000001),
+    and keep any other constant."""
+    import sympy as sp
+    from generator.scaled import _coefficient
+    s = sp.Symbol("s")
+    K = sp.Matrix([[0.8 * s, -0.6 * s, 0], [0, 1, 0], [0, 0, 1]])
+    assert _coefficient(K, 0, 0, 1.25, 1.0) == s
+    assert _coefficient(K, 0, 1, 1.0, 0.6) == -s
+    assert _coefficient(K, 0, 0, 1.0, 1.0) == 0.8 * s
+    c, rest = _coefficient(K, 0, 0, 1.0, 2.0).as_coeff_Mul()
+    assert rest == s and float(c) == 0.4
+
+
 def test_scales_stay_within_their_range_and_axes_stay_exact() -> None:
     """plan on xarm7-like steps: the columns held exact are 1; every scale in [LOW, HIGH]; some
     differ from 1 (the twists' sines)."""
