@@ -169,6 +169,36 @@ def test_scales_stay_within_their_range_and_axes_stay_exact() -> None:
     assert any(v != 1.0 for d in scales for v in d)
 
 
+@pytest.mark.parametrize("twist", [math.asin(1 / 8), 1.5708])
+def test_long_chains_at_the_scales_bounds(twist: float) -> None:
+    """Twelve joints, every twist the same angle (alternating in sign) about x, the axes along
+    z or tilted: asin(1/8) drives scales to LOW and HIGH, 1.5708 is xarm7's. The scaled form
+    agrees with the base form to rounding, whatever the scales reach."""
+    L = Inertial(1.0, (0.0, 0.0, 0.0), (0.02, 0.0, 0.0, 0.02, 0.0, 0.02))
+    axes = [(0.0, 0.0, 1.0), (0.6, 0.0, 0.8), (0.0, 0.0, 1.0), (0.0, -0.6, 0.8)]
+    joints = [Joint(f"j{i}", "prismatic" if i == 7 else "revolute",
+                    xyz_rpy_steps([0.05 * (i % 3), -0.1 * (i % 2), 0.2], [twist * (1 if i % 3 else -1), 0, 0]),
+                    axes[i % 4]) for i in range(12)]
+    chain = Chain("long", "urdf", tuple(joints), (L,) * 12, xyz_rpy_steps([0, 0, 0.1], [0.3, 0, 0]))
+    both, _, _ = _forms(chain)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        q = rng.uniform(-3, 3, chain.n)
+        base, scaled = (np.array(x) for x in both(q))
+        np.testing.assert_allclose(scaled, base, rtol=0, atol=1e-13 * np.abs(base).max())
+    if twist < 1:
+        import generator.scaled as S
+        seen: list = []
+        original = S.plan
+        try:
+            S.plan = lambda *a: seen.append(original(*a)) or seen[-1]
+            jacobian_scaled(kinematics(chain))
+        finally:
+            S.plan = original
+        values = [v for d in seen[0] for v in d]
+        assert min(values) == LOW and max(values) == HIGH
+
+
 hypothesis = pytest.importorskip("hypothesis")
 from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
 
