@@ -84,3 +84,24 @@ def test_against_times_two_libraries_together(harness, planar2, models):
     assert all(0 < low <= med for med, low in times.values())
     got = _run(harness, "--against", other, "nosuchprefix", ours, "planar2", 5, "M")
     assert got.returncode == 2 and "nosuchprefix_M not found" in got.stderr
+
+
+def test_columns_truncation_keeps_the_first_columns(planar2, tmp_path):
+    """bench/columns.py's rewrite of C: the kept columns computed as by the full function, the
+    stores of the others gone (their entries left as the caller had them)."""
+    import ctypes
+    import sys
+    sys.path.insert(0, str(HARNESS.parent))
+    import columns
+    lib = columns.build(planar2, "C", planar2.n, tmp_path)       # the first column only
+    text = (tmp_path / "planar2_C.c").read_text()
+    assert "res[0][0]=" in text and "res[0][1]=" in text and "res[0][2]=" not in text
+    f = getattr(ctypes.CDLL(str(lib)), "planar2_C")
+    q, qd = np.array([0.3, -0.7]), np.array([1.1, 0.4])
+    out = np.full(4, 123.0)
+    args = (ctypes.POINTER(ctypes.c_double) * 2)(*(np.ctypeslib.as_ctypes(x) for x in (q, qd)))
+    res = (ctypes.POINTER(ctypes.c_double) * 1)(np.ctypeslib.as_ctypes(out))
+    assert f(args, res, None, None, 0) == 0
+    full = planar2.C(q, qd)
+    np.testing.assert_allclose(out[:2], full[:, 0], rtol=0, atol=1e-14)
+    assert list(out[2:]) == [123.0, 123.0]
