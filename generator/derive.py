@@ -181,6 +181,35 @@ class Kinematics:
 JointFrame = tuple[sp.Matrix, sp.Matrix, tuple[sp.Expr, sp.Expr]]
 
 
+def joint_motion(joint: Joint, cs: tuple[sp.Expr, sp.Expr], q: sp.Symbol, pf: _ParamFactory
+                 ) -> tuple[sp.Matrix, sp.Matrix]:
+    """Rotation and translation from a joint frame to its link frame: the joint's own motion
+    (about its axis by the angle whose cos and sin are ``cs``, or along it by ``q``) followed by
+    its ``post`` transform; expanded."""
+    Rpost, ppost = fixed_transform(joint.post, pf)
+    if joint.kind == "revolute":
+        Rq = rodrigues(joint.axis, *cs)
+        return mm(Rq, Rpost).applyfunc(sp.expand), mm(Rq, ppost).applyfunc(sp.expand)
+    return Rpost, sp.Matrix([exact(a) for a in joint.axis]) * q + ppost
+
+
+def columns_from_tip(chain: Chain, axes: list[sp.Matrix], legs: list[tuple[sp.Matrix, sp.Matrix]],
+                     arm: sp.Matrix, b: ProgramBuilder) -> sp.Matrix:
+    """J's columns [z_i x (p_e - o_i); z_i] (revolute) or [z_i; 0] (prismatic), in the axes of
+    ``axes``, from the arm p_e - o_n and the legs (p_{i-1} -> o_i, o_i -> p_i) of
+    _link_frames: the arms accumulate from the tip, so the points o_i are not needed."""
+    cols: list[sp.Matrix] = [sp.Matrix()] * chain.n
+    for i in reversed(range(chain.n)):
+        z = axes[i]
+        if chain.joints[i].kind == "revolute":
+            cols[i] = sp.Matrix.vstack(b.let_matrix(cross(z, arm)), z)
+        else:
+            cols[i] = sp.Matrix.vstack(z, sp.zeros(3, 1))
+        if i:
+            arm = b.let_matrix(arm + legs[i][0] + legs[i - 1][1])
+    return sp.Matrix.hstack(*cols)
+
+
 def _link_frames(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp.Symbol, ...],
                  trig: list[tuple[sp.Expr, sp.Expr]], shifted: dict[int, tuple[sp.Expr, sp.Expr]],
                  first: int, R_prev: sp.Matrix, p_prev: sp.Matrix,
@@ -214,14 +243,7 @@ def _link_frames(chain: Chain, pf: _ParamFactory, b: ProgramBuilder, q: tuple[sp
         R_j = b.let_matrix(mm(R_prev, Rf))
         fix = b.let_matrix(mm(R_prev, pfix))                  # p_{i-1} -> o_i
         o = b.let_matrix(p_prev + fix)
-        Rpost, ppost = fixed_transform(joint.post, pf)
-        if joint.kind == "revolute":
-            Rq = rodrigues(joint.axis, *cs)
-            local_R = mm(Rq, Rpost).applyfunc(sp.expand)
-            local_p = mm(Rq, ppost).applyfunc(sp.expand)
-        else:
-            local_R = Rpost
-            local_p = sp.Matrix([exact(a) for a in joint.axis]) * q[i] + ppost
+        local_R, local_p = joint_motion(joint, cs, q[i], pf)
         R_k = b.let_matrix(mm(R_j, local_R).applyfunc(sp.expand))
         seg = b.let_matrix(mm(R_j, local_p).applyfunc(sp.expand))   # o_i -> p_i
         p_k = b.let_matrix(o + seg)
@@ -409,18 +431,9 @@ def kinematics(chain: Chain, symbolic: bool = False, reframe: bool = True) -> Ki
     Rt, pt = fixed_transform(chain.tool, pf)
     R_e = b.let_matrix(mm(R_prev, Rt))
     p_e = b.let_matrix(p_prev + mm(R_prev, pt))
-    cols: list[sp.Matrix] = [sp.Matrix()] * n
     dcols = []
-    d = b.let_matrix(legs[-1][1] + mm(R_prev, pt))           # p_e - o_n
-    for i in reversed(range(n)):
-        # revolute: the tip's velocity z_i x (p_e - o_i); prismatic: the axis. The arms
-        # p_e - o_i accumulate from the tip, so the points o_i themselves are not needed.
-        w, v0 = sp.Matrix(S[i])[:3, 0], sp.Matrix(S[i])[3:, 0]
-        v = cross(w, d) if chain.joints[i].kind == "revolute" else v0
-        cols[i] = sp.Matrix.vstack(b.let_matrix(v), w)
-        if i:
-            d = b.let_matrix(d + legs[i][0] + legs[i - 1][1])
-    Jm = sp.Matrix.hstack(*cols)
+    Jm = columns_from_tip(chain, [sp.Matrix(z) for z in axes], legs,
+                          b.let_matrix(legs[-1][1] + mm(R_prev, pt)), b)
     Vn = sp.Matrix(V[-1])
     pdot_e = b.let_matrix(Vn[3:, 0] + cross(Vn[:3, 0], p_e))     # J_v qd from the tip's twist
     for i in range(n):

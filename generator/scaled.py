@@ -27,9 +27,8 @@ import itertools
 
 import sympy as sp
 
-from .derive import Kinematics, _ParamFactory, exact, fixed_transform, rodrigues
+from .derive import Kinematics, _ParamFactory, columns_from_tip, exact, fixed_transform, joint_motion
 from .program import Program, ProgramBuilder
-from .recursions import cross, mm
 
 LOW, HIGH = 0.125, 8.0          # the range of a column's scale
 BEAM = 64                       # scale vectors kept per step of the search
@@ -157,7 +156,7 @@ def jacobian_scaled(kin: Kinematics, only_if_scaled: bool = False
     summed from the tip, as in derive.kinematics. With ``only_if_scaled``, None where every
     scale is 1: the form is then the base one (kin.J), and building it again would take most of
     the 0.04-0.08 s this function takes on a 7-joint arm (the plan takes 1 ms)."""
-    chain, n = kin.chain, kin.n
+    chain = kin.chain
     pf = _ParamFactory(kin.parameters.symbolic)
     pf.values.update(dict(kin.parameters.values))
     b = ProgramBuilder(kin.program, prefix="u")
@@ -165,13 +164,7 @@ def jacobian_scaled(kin: Kinematics, only_if_scaled: bool = False
     for i, joint in enumerate(chain.joints):
         _, Rf, cs = kin.frames[i]                      # the fixed rotation after the fold
         _, pfix = fixed_transform(joint.origin, pf)
-        Rpost, ppost = fixed_transform(joint.post, pf)
-        if joint.kind == "revolute":
-            Rq = rodrigues(joint.axis, *cs)
-            local_R, local_p = mm(Rq, Rpost).applyfunc(sp.expand), mm(Rq, ppost).applyfunc(sp.expand)
-        else:
-            local_R = Rpost
-            local_p = sp.Matrix([exact(a) for a in joint.axis]) * kin.q[i] + ppost
+        local_R, local_p = joint_motion(joint, cs, kin.q[i], pf)
         steps += [sp.Matrix(Rf), local_R]
         offsets.append((pfix, local_p))
     axis_columns = [tuple(k for k in range(3) if joint.axis[k] != 0) for joint in chain.joints]
@@ -191,15 +184,6 @@ def jacobian_scaled(kin: Kinematics, only_if_scaled: bool = False
         C, d = _step(C, d, steps[2 * i + 1], scales[2 * i + 1], b), scales[2 * i + 1]
         legs.append((fix, seg))
     _, pt = fixed_transform(chain.tool, pf)
-    arm = b.let_matrix(legs[-1][1] + _apply(C, d, pt))                  # p_e - o_n
-    cols: list[sp.Matrix] = [sp.Matrix()] * n
-    for i in reversed(range(n)):
-        z = axes[i]
-        if chain.joints[i].kind == "revolute":
-            cols[i] = sp.Matrix.vstack(b.let_matrix(cross(z, arm)), z)
-        else:
-            cols[i] = sp.Matrix.vstack(z, sp.zeros(3, 1))
-        if i:
-            arm = b.let_matrix(arm + legs[i][0] + legs[i - 1][1])
+    J = columns_from_tip(chain, axes, legs, b.let_matrix(legs[-1][1] + _apply(C, d, pt)), b)
     program = Program(b.freeze().assignments[len(kin.program.assignments):])
-    return program, sp.ImmutableMatrix(sp.Matrix.hstack(*cols))
+    return program, sp.ImmutableMatrix(J)
