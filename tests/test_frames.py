@@ -125,36 +125,17 @@ def test_standard_parameters_need_the_frames_as_given() -> None:
 
 
 hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
+from hypothesis import HealthCheck, given, settings  # noqa: E402
 
-_angle = st.one_of(st.sampled_from([0.0, math.pi / 2, -math.pi / 2, math.pi, 1.57079632679, 1.5708]),
-                   st.floats(-math.pi, math.pi))
-_length = st.one_of(st.just(0.0), st.floats(-0.5, 0.5))
-_axis = st.one_of(st.sampled_from([(0.0, 0.0, 1.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)]),
-                  st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(0.2, 1)))
+from random_chains import random_chains  # noqa: E402
 
-
-@st.composite
-def _random_chain(draw) -> Chain:
-    n = draw(st.integers(1, 4))
-    joints, links = [], []
-    for i in range(n):
-        axis = np.array(draw(_axis), dtype=float)
-        axis = tuple(float(v) for v in axis / np.linalg.norm(axis))
-        origin = xyz_rpy_steps([draw(_length) for _ in range(3)], [draw(_angle) for _ in range(3)])
-        post = xyz_rpy_steps([draw(_length) for _ in range(3)], [draw(_angle) for _ in range(3)])
-        kind = draw(st.sampled_from(["revolute", "revolute", "prismatic"]))
-        joints.append(Joint(f"j{i}", kind, origin, axis, post))
-        d = [draw(st.floats(0.01, 0.2)) for _ in range(3)]
-        links.append(Inertial(draw(st.floats(0.1, 5.0)), tuple(draw(_length) for _ in range(3)),
-                              (d[0] + d[1], 0.001, -0.002, d[1] + d[2], 0.003, d[0] + d[2])))
-    tool = xyz_rpy_steps([draw(_length) for _ in range(3)], [draw(_angle) for _ in range(3)])
-    return Chain("random", "urdf", tuple(joints), tuple(links), tool)
+# quarter turns exact and as URDFs write them (1.57079632679, xarm7's 1.5708), and a half turn
+_random_chain = random_chains(4, (0.0, math.pi / 2, -math.pi / 2, math.pi, 1.57079632679, 1.5708), True)
 
 
 @settings(max_examples=12, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow])
-@given(_random_chain())
+@given(_random_chain)
 def test_random_chains_reframed_agree(chain: Chain) -> None:
     """The reference model and the derived M, C, G, J of random chains agree in both frames."""
     _agree(ReferenceModel(chain), ReferenceModel(reframed(chain)), np.random.default_rng(7), chain.n)

@@ -200,34 +200,17 @@ def test_long_chains_at_the_scales_bounds(twist: float) -> None:
 
 
 hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
+from hypothesis import HealthCheck, given, settings  # noqa: E402
 
-_angle = st.one_of(st.sampled_from([0.0, math.pi / 2, -math.pi / 2, 1.5708, -1.5708, 1.57079632679, 0.3]),
-                   st.floats(-math.pi, math.pi))
-_length = st.one_of(st.just(0.0), st.floats(-0.5, 0.5))
-_axis = st.one_of(st.sampled_from([(0.0, 0.0, 1.0), (0.0, 0.0, -1.0), (0.0, 1.0, 0.0), (1.0, 0.0, 0.0)]),
-                  st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(0.2, 1)))
+from random_chains import random_chains  # noqa: E402
 
-
-@st.composite
-def _random_chain(draw) -> Chain:
-    n = draw(st.integers(1, 6))
-    joints, links = [], []
-    for i in range(n):
-        axis = np.array(draw(_axis), dtype=float)
-        axis = tuple(float(v) for v in axis / np.linalg.norm(axis))
-        origin = xyz_rpy_steps([draw(_length) for _ in range(3)], [draw(_angle), draw(_angle), draw(_angle)])
-        post = xyz_rpy_steps([draw(_length) for _ in range(3)], [draw(_angle) for _ in range(3)])
-        kind = draw(st.sampled_from(["revolute", "revolute", "prismatic"]))
-        joints.append(Joint(f"j{i}", kind, origin, axis, post))
-        links.append(Inertial(1.0, (0.0, 0.0, 0.0), (0.02, 0.0, 0.0, 0.02, 0.0, 0.02)))
-    tool = xyz_rpy_steps([draw(_length) for _ in range(3)], [draw(_angle) for _ in range(3)])
-    return Chain("random", "urdf", tuple(joints), tuple(links), tool)
+# twists of every kind: exact quarter turns, xarm7's 1.5708 either way, the URDFs' 1.57079632679
+_random_chain = random_chains(6, (0.0, math.pi / 2, -math.pi / 2, 1.5708, -1.5708, 1.57079632679, 0.3), False)
 
 
 @settings(max_examples=25, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow])
-@given(_random_chain())
+@given(_random_chain)
 def test_random_chains(chain: Chain) -> None:
     """Odd axes, prismatic joints, twists of every kind: the scaled form agrees with finite
     differences of the reference model's pose and, to rounding, with the base form."""
