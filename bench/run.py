@@ -305,6 +305,7 @@ class RobotResult:
     peer_ours_c: dict[str, float] = field(default_factory=dict)  # ours, timed together with it
     peer_deviation: float | None = None
     peer_note: str = ""
+    peer_paths: dict[str, tuple[int, int]] = field(default_factory=dict)  # critical paths, ours / its
 
 
 def pinocchio_calls(oracle: Any, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> dict[str, list[tuple[str, str, dict]]]:
@@ -424,9 +425,11 @@ def bench_peer(res: RobotResult, oracle: Any, states: list, exe: Path, rounds: i
                repeats: int, model: Any) -> None:
     """Operation counts, agreement and native times (ours and the peer's, timed together;
     medians over the rounds) of the Pinocchio-CasADi peer (bench/peer.py) on the oracle's model."""
-    res.peer_ops, res.peer_deviation, theirs, own, _ = peer_native(oracle, states, exe, rounds,
-                                                                   repeats, model)
+    from generator.latency import critical_path
+    res.peer_ops, res.peer_deviation, theirs, own, paths = peer_native(oracle, states, exe, rounds,
+                                                                       repeats, model)
     res.peer_c, res.peer_ours_c = median_of_rounds(theirs), median_of_rounds(own)
+    res.peer_paths = {k: (critical_path(model.casadi(k)), v) for k, v in paths.items()}
 
 
 def bench_robot(robot: str, args: argparse.Namespace, pin_exe: Path | None, pin_note: str,
@@ -671,13 +674,18 @@ def peer_report(r: RobotResult) -> list[str]:
         ours_ops = row.ops if row else None
         ours_c = r.peer_ours_c.get(name)
         theirs = r.peer_ops.get(name)
+        path = r.peer_paths.get(name)
         rows.append([name, "-" if ours_ops is None else f"{ours_ops:,}", f"{theirs:,}",
                      ratio(ours_ops, theirs), us(ours_c, 3), us(r.peer_c.get(name), 3),
-                     ratio(ours_c, r.peer_c.get(name))])
+                     ratio(ours_c, r.peer_c.get(name)),
+                     "-" if path is None else f"{path[0]:.0f} / {path[1]:.0f}"])
     dev = "-" if r.peer_deviation is None else f"{r.peer_deviation:.1e}"
     return [f"against Pinocchio-CasADi (Pinocchio's algorithms on casadi::SX, crba/aba LOCAL, cse; "
             f"largest relative difference from Python Pinocchio {dev}):",
-            table(["quantity", "ours ops", "peer ops", "ratio", "ours C", "peer C", "ratio"], rows)]
+            table(["quantity", "ours ops", "peer ops", "ratio", "ours C", "peer C", "ratio",
+                   "critical path"], rows),
+            "critical path: the longest chain of dependent operations in generator/latency.py's "
+            "model [cycles], ours / the peer's"]
 
 
 def targets(results: list[RobotResult]) -> str:
