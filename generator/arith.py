@@ -24,8 +24,8 @@ MAX_LENGTH = 200     # characters of one number's text
 MAX_DEPTH = 20       # nesting of parentheses and unary signs
 
 _TOKEN = re.compile(r"\s*(?:(?P<num>(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[A-Za-z_]\w*)"
-                    r"|(?P<op>\*\*|[-+*/()]))")
-_EXPONENT = re.compile(r"[eE][+-]?(\d+)\Z")
+                    r"|(?P<op>\*\*|[-+*/()]))", re.ASCII)   # ASCII digits: not '١٢' or '１'
+_EXPONENT = re.compile(r"[eE][+-]?(\d+)\Z", re.ASCII)
 
 
 class ArithmeticTextError(ValueError):

@@ -212,6 +212,8 @@ def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
         say(f"up to date: {target}")
         return BuildResult(chain, target, True, existing)  # type: ignore[arg-type]
     check_toolchain(root)
+    from .emit import check_replaceable
+    check_replaceable(target)         # never a user's own folder of the robot's name
     from .validate import check_mass_matrix
     check_mass_matrix(chain)          # before anything is written
     with _lock(root, target.name):
@@ -219,6 +221,7 @@ def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
         if not force and is_up_to_date(target, existing, key):
             say(f"up to date: {target}")
             return BuildResult(chain, target, True, existing)  # type: ignore[arg-type]
+        check_replaceable(target)
         for path in remove_stale_folders(root, target.name):
             say(f"removed {path.name}, left by an interrupted build")
         keep = existing is not None and existing.description_hash == key["description_hash"]
@@ -444,6 +447,8 @@ def generate_group(core: Path, group: str, manifest: Manifest, verbose: bool = F
         raise BuildError(f"the description {manifest.source} changed since {core} was built; "
                          f"regenerate the robot first ({manifest_mod.regenerate_command(manifest)})")
     check_toolchain(core.parent)
+    from .emit import check_replaceable
+    check_replaceable(target)
     with _lock(core.parent, core.name):
         existing = manifest_mod.read(target)
         if not force and is_up_to_date(target, existing, key):

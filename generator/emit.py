@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any, Callable
 
 from . import c_api, escape, manifest as manifest_mod, render, toolchain
 from .description import Chain
+from .errors import BuildError
 from .manifest import FunctionEntry, Manifest
 
 if TYPE_CHECKING:         # casadi_functions imports SymPy, which the build loads later
@@ -490,9 +491,26 @@ class Staging:
         return self.target
 
 
+def check_replaceable(target: Path) -> None:
+    """BuildError unless ``target`` is absent or a build folder (a folder, not a link, holding a
+    manifest.json): a build replaces only an earlier build, never a user's own folder or file
+    that happens to have the robot's name."""
+    if not os.path.lexists(target):
+        return
+    if target.is_symlink() or not target.is_dir():
+        what = "a symbolic link" if target.is_symlink() else "a file"
+        raise BuildError(f"{target}: exists and is {what}, not a build folder; remove it or "
+                         "write the build elsewhere (--out, or ROBOTGEN_GENERATED_DIR)")
+    if not (target / manifest_mod.FILE_NAME).is_file():
+        raise BuildError(f"{target}: exists and is not a build folder (no {manifest_mod.FILE_NAME}), "
+                         "so a build will not replace it; remove it or write the build elsewhere "
+                         "(--out, or ROBOTGEN_GENERATED_DIR)")
+
+
 def _swap_into_place(tmp: Path, target: Path, keep_documents: bool) -> None:
     """Replace ``target`` by ``tmp``; with keep_documents, the old folder's documents stay."""
     old = None
+    check_replaceable(target)
     if target.exists():
         for keep in KEPT_ACROSS_REBUILDS if keep_documents else ():
             for path in target.glob(keep):

@@ -42,9 +42,13 @@ def resolve(robot: str | Path) -> Path:
         if path.suffix.lower() not in SUFFIXES:
             raise UnknownRobotError(f"{text!r:.200}: a description file must end in "
                                     f"{', '.join(SUFFIXES)} (got {path.suffix[:40]!r})")
-        if not path.is_file():
-            raise UnknownRobotError(f"{text}: no such description file")
-        return path.resolve()
+        try:
+            if not path.is_file():
+                raise UnknownRobotError(f"{text}: no such description file")
+            return path.resolve()
+        except (OSError, RuntimeError) as exc:   # RuntimeError: a loop of symbolic links
+            reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+            raise UnknownRobotError(f"{text!r:.200}: cannot use this path: {reason}") from None
     candidate = robots_dir() / f"{text}.yaml"
     if candidate.is_file():
         return candidate

@@ -54,11 +54,23 @@ def compile_model(path: Path):
     path = Path(path)
     if not path.is_file():
         raise DescriptionError(path, None, "no such MJCF file")
+    warnings: list[str] = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(warnings.append)   # instead of printing them to the terminal
     try:
-        return mujoco.MjModel.from_xml_path(str(path))
+        model = mujoco.MjModel.from_xml_path(str(path))
     except ValueError as exc:   # MuJoCo's compiler and XML errors
         text = " ".join(str(exc).split())
         raise DescriptionError(path, None, f"MuJoCo cannot compile this MJCF file: {text:.400}") from None
+    finally:
+        mujoco.set_mju_user_warning(previous)
+    # MuJoCo reads "nan" as a number and only warns; a NaN it then replaces (an inertial pos,
+    # for one) would reach the chain as some other value
+    nan = [w for w in warnings if "nan" in w.lower()]
+    if nan:
+        raise DescriptionError(path, None, f"a number is NaN (MuJoCo: {nan[0].strip():.200}); "
+                               "expected finite numbers in every attribute")
+    return model
 
 
 def _names(model, kind: str) -> list[str]:
@@ -299,6 +311,34 @@ def _link_inertials(model, src: Path, owners: list[tuple[int, bool]], mode: str,
     return out
 
 
+# What the chain is read from, per body and per joint, with the MJCF attribute each comes from.
+_BODY_FIELDS = (("body_pos", "pos"), ("body_quat", "quat (or euler, axisangle, xyaxes, zaxis)"),
+                ("body_ipos", "inertial@pos"), ("body_iquat", "inertial@quat"),
+                ("body_mass", "inertial@mass"), ("body_inertia", "inertial@diaginertia "
+                                                               "(or fullinertia)"))
+_JOINT_FIELDS = (("jnt_pos", "pos"), ("jnt_axis", "axis"), ("jnt_range", "range"))
+
+
+def _check_finite(model, src: Path, bodies: list[str]) -> None:
+    """DescriptionError naming the body or joint and the attribute when the compiled model holds
+    a NaN or an infinity where the chain is read from (MuJoCo compiles ``quat="nan 0 0 1"``
+    with a warning only)."""
+    for field, attribute in _BODY_FIELDS:
+        values = np.asarray(getattr(model, field), dtype=float).reshape(model.nbody, -1)
+        for b in np.flatnonzero(~np.isfinite(values).all(axis=1)):
+            raise DescriptionError(src, f"body[{bodies[b]}]@{attribute}",
+                                   "not finite (NaN or infinity); expected finite numbers")
+    names = joint_names(model)
+    for field, attribute in _JOINT_FIELDS:
+        values = np.asarray(getattr(model, field), dtype=float).reshape(model.njnt, -1)
+        for j in np.flatnonzero(~np.isfinite(values).all(axis=1)):
+            raise DescriptionError(src, f"joint[{names[j]}]@{attribute}",
+                                   "not finite (NaN or infinity); expected finite numbers")
+    if not np.isfinite(np.asarray(model.qpos0, dtype=float)).all():
+        raise DescriptionError(src, "joint@ref", "not finite (NaN or infinity); expected finite "
+                               "numbers")
+
+
 def _gravity(model, base_body: int) -> tuple[float, float, float]:
     """<option gravity> in the base body's frame at qpos0 [m/s^2] (zero if disabled)."""
     mujoco = _mujoco()
@@ -325,6 +365,7 @@ def chain_from_mjcf(path: Path, name: str, base: str | None = None, tip: str | N
     src = Path(path)
     model = compile_model(src)
     bodies = body_names(model)
+    _check_finite(model, src, bodies)
     path_bodies = _select(model, src, base, tip, bodies)
     joints, owners, tool, springs = _chain_joints(model, src, path_bodies, bodies)
     inertials = _link_inertials(model, src, owners, inertia_check, bodies)

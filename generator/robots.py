@@ -207,6 +207,25 @@ def load_yaml(path: Path) -> dict[str, Any]:
     return data
 
 
+def described_file(description: Path, text: str, field: str) -> Path:
+    """The file ``text`` (a path relative to the YAML file ``description``) names, resolved;
+    DescriptionError naming the field when the text cannot be a path (a NUL character, a name
+    too long for the file system, a loop of symbolic links) or names no readable file."""
+    if "\0" in text or len(text) > 4096:
+        raise DescriptionError(description, field, "expected a path of at most 4096 characters "
+                               "without NUL characters")
+    try:
+        path = (description.parent / text).resolve()
+        found = path.is_file()
+    except (OSError, RuntimeError) as exc:   # RuntimeError: a loop of symbolic links
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise DescriptionError(description, field, f"cannot use the path {text!r:.200}: "
+                               f"{reason}") from None
+    if not found:
+        raise DescriptionError(description, field, f"file {text!r:.200} not found next to the YAML")
+    return path
+
+
 def urdf_file(description: Path) -> Path | None:
     """The URDF file a description reads: the file itself (.urdf), the file a YAML's ``urdf:``
     names (resolved next to the YAML), or None (a DH table, another format). Validation is
@@ -217,7 +236,7 @@ def urdf_file(description: Path) -> Path | None:
     if suffix in (".yaml", ".yml"):
         urdf = load_yaml(description).get("urdf")
         if isinstance(urdf, str):
-            return (description.parent / urdf).resolve()
+            return described_file(description, urdf, "urdf")
     return None
 
 
@@ -294,9 +313,7 @@ def _read(robot: str | Path, base: str | None, tip: str | None, inertia_check: s
         mapping(data, path, "", URDF_TOP_KEYS)
         if not isinstance(data["urdf"], str):
             raise DescriptionError(path, "urdf", "expected a path (string) relative to this file")
-        urdf_path = (path.parent / data["urdf"]).resolve()
-        if not urdf_path.is_file():
-            raise DescriptionError(path, "urdf", f"file {data['urdf']!r} not found next to the YAML")
+        urdf_path = described_file(path, data["urdf"], "urdf")
         gravity = gravity_vector(data.get("gravity", [0.0, 0.0, -9.81]), path)
         mode = inertia_mode(data, path, inertia_check)
         return chain_from_urdf(parse_urdf(urdf_path), name,

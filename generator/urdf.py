@@ -10,6 +10,7 @@ rigidly, at its joints' zero position. Links fixed to the base do not enter the 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -59,6 +60,11 @@ class UrdfTree:
     root: str
 
 
+# A URDF number: decimal, ASCII digits. Python's float() also takes '1_0' (ten), '١٢' and
+# '１' (Unicode digits), 'infinity' and 'nan'; none of them is a number of the format.
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z", re.ASCII)
+
+
 def _floats(text: str | None, count: int, src: Path, where: str, default: list[float],
             limit: float) -> list[float]:
     """``count`` finite numbers separated by spaces, each with |x| <= limit."""
@@ -69,6 +75,8 @@ def _floats(text: str | None, count: int, src: Path, where: str, default: list[f
                                f"{count} number{'s' if count > 1 else ''}")
     parts = text.split()
     try:
+        if not all(_NUMBER.match(p) for p in parts):
+            raise ValueError(text)
         values = [float(p) for p in parts]
     except ValueError:
         raise DescriptionError(src, where, f"expected {count} number{'s' if count > 1 else ''}, got {text!r:.80}") from None
@@ -106,6 +114,9 @@ def parse_urdf(path: Path) -> UrdfTree:
         raise DescriptionError(src, None, f"not well-formed XML: {exc}") from None
     except OSError as exc:
         raise DescriptionError(src, None, f"cannot read file: {exc.strerror}") from None
+    except (LookupError, UnicodeError) as exc:   # an encoding Python does not know, or bad bytes
+        raise DescriptionError(src, None, f"cannot decode the XML ({exc}); write the URDF in "
+                               "UTF-8 (or another encoding Python knows)") from None
     if root_el.tag != "robot":
         raise DescriptionError(src, None, f"root element is <{root_el.tag}>, expected <robot>")
 

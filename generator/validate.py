@@ -21,8 +21,10 @@ from .description import Chain
 from .errors import DescriptionError
 from .transforms import axis_angle_matrix, steps_matrix
 
-# M + diag(armature) is called singular when its smallest eigenvalue is below this fraction of
-# max(1, largest eigenvalue) [kg m^2 or kg].
+# M + diag(armature) is called singular when its smallest eigenvalue is at most this fraction of
+# its largest: relative, so that a small arm (millimetres, milligrams: every eigenvalue tiny) is
+# judged by its conditioning as a large one is, while a joint that moves nothing (an eigenvalue
+# zero to rounding, about 1e-16 of the largest) is still caught.
 SINGULAR_TOL = 1e-9
 
 
@@ -84,7 +86,7 @@ def check_mass_matrix(chain: Chain, samples: int = 3, seed: int = 12345) -> None
                 "the mass matrix or the gravity vector is not finite (a float overflow): the "
                 "magnitudes of the description are too large (see 'Bounds' in robots/README.md)")
         eig, vec = np.linalg.eigh((M + M.T) / 2)
-        if eig[0] <= SINGULAR_TOL * max(1.0, float(eig[-1])):
+        if eig[-1] <= 0.0 or eig[0] <= SINGULAR_TOL * float(eig[-1]):
             k = int(np.argmax(np.abs(vec[:, 0])))
             raise DescriptionError(
                 chain.source, _joint_field(chain, k),

@@ -1,0 +1,175 @@
+"""Hostile inputs, third round (a review of paths, encodings, MJCF numbers, number syntax, the
+output folder and small arms).
+
+Each test fails on the code before the fix (the docstrings say how); none builds a robot, and
+none fetches anything.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+import generator
+from generator import arith, validate
+
+from generator.errors import BuildError, DescriptionError, GeneratorError
+
+URDF = """<robot name="t">
+  <link name="base"/>
+  <link name="l1"><inertial><mass value="{mass}"/><origin xyz="0.1 0 0"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>
+"""
+
+
+def yaml_naming(tmp_path: Path, urdf: str) -> Path:
+    path = tmp_path / "arm.yaml"
+    path.write_text(f"name: arm\nurdf: {urdf}\n")
+    return path
+
+
+# ------------------------------------------------------------------ 1. paths a YAML names
+def test_a_nul_character_in_the_urdf_path_names_the_field(tmp_path):
+    """Was ValueError('embedded null byte') from pathlib."""
+    with pytest.raises(DescriptionError, match=r"arm\.yaml: urdf: .*NUL"):
+        generator.read(yaml_naming(tmp_path, '"a\\0b.urdf"'))
+
+
+def test_a_loop_of_symbolic_links_names_the_field(tmp_path):
+    """Was RuntimeError('Symlink loop ...') from pathlib."""
+    os.symlink("loop.urdf", tmp_path / "loop.urdf")
+    with pytest.raises(DescriptionError, match=r"arm\.yaml: urdf: cannot use the path 'loop\.urdf'"):
+        generator.read(yaml_naming(tmp_path, "loop.urdf"))
+
+
+def test_a_file_name_too_long_names_the_field(tmp_path):
+    """Was OSError(ENAMETOOLONG) from pathlib, naming neither the YAML nor the field."""
+    with pytest.raises(DescriptionError, match=r"arm\.yaml: urdf: cannot use the path"):
+        generator.read(yaml_naming(tmp_path, "a" * 300 + ".urdf"))
+
+
+@pytest.mark.parametrize("name", ["loop.urdf", "b" * 300 + ".urdf"])
+def test_a_robot_path_that_cannot_be_a_file_is_a_generator_error(tmp_path, name):
+    """Was RuntimeError or OSError from pathlib for a symbolic link loop or an over-long name."""
+    if name == "loop.urdf":
+        os.symlink(name, tmp_path / name)
+    with pytest.raises(GeneratorError):
+        generator.read(tmp_path / name)
+
+
+def test_an_unknown_xml_encoding_is_a_description_error(tmp_path):
+    """Was LookupError('unknown encoding: x-bogus') from the XML parser."""
+    path = tmp_path / "t.urdf"
+    path.write_text('<?xml version="1.0" encoding="x-bogus"?><robot name="t"/>')
+    with pytest.raises(DescriptionError, match=r"t\.urdf: cannot decode the XML .*x-bogus"):
+        generator.read(path)
+
+
+# ------------------------------------------------------------------ 2. number syntax
+@pytest.mark.parametrize("mass", ["1_0", "\u0663", "\uff11", "infinity", "nan", "0x10"])
+def test_urdf_numbers_are_decimal_ascii(tmp_path, mass):
+    """Python's float() read '1_0' as 10 kg and the Arabic-Indic or full-width digits as 3 and 1."""
+    path = tmp_path / "t.urdf"
+    path.write_text(URDF.format(mass=mass))
+    with pytest.raises(DescriptionError, match=r"link\[l1\]/inertial/mass@value: expected 1 "):
+        generator.read(path)
+
+
+@pytest.mark.parametrize("mass, value", [("+1.", 1.0), ("2.5e0", 2.5), (".5", 0.5)])
+def test_urdf_numbers_in_every_decimal_form_still_read(tmp_path, mass, value):
+    path = tmp_path / "t.urdf"
+    path.write_text(URDF.format(mass=mass))
+    assert generator.read(path).links[0].mass == value
+
+
+@pytest.mark.parametrize("text", ["\uff11", "\u0661\u0662", "1\u00a0+ 1"])
+def test_yaml_arithmetic_takes_ascii_digits_and_spaces_only(text):
+    """The tokenizer's \\d and \\s matched Unicode digits and spaces ('１' was 1)."""
+    with pytest.raises(arith.ArithmeticTextError):
+        arith.evaluate(text)
+
+
+# ------------------------------------------------------------------ 3. MJCF numbers
+MJCF = ('<mujoco><worldbody><body name="l1" {body}><joint name="j1" type="hinge" axis="{axis}"/>'
+        '<inertial pos="{ipos}" mass="1" diaginertia="0.01 0.1 0.1"/></body></worldbody></mujoco>')
+
+
+@pytest.mark.parametrize("body, axis, ipos, message", [
+    ('quat="nan 0 0 1"', "0 0 1", "0.5 0 0", "a number is NaN"),         # was a ValueError
+    ("", "0 nan 1", "0.5 0 0", "a number is NaN"),                       # was 'not finite (overflow)'
+    ("", "0 0 1", "nan 0 0", "a number is NaN"),           # was accepted: MuJoCo put 0 there
+    ('quat="inf 0 0 1"', "0 0 1", "0.5 0 0", r"body\[l1\]@quat .*not finite"),
+    ("", "0 inf 1", "0.5 0 0", r"joint\[j1\]@axis: not finite"),
+])
+def test_mjcf_nan_and_infinity_are_refused_by_name(tmp_path, capfd, body, axis, ipos, message):
+    pytest.importorskip("mujoco")
+    path = tmp_path / "arm.xml"
+    path.write_text(MJCF.format(body=body, axis=axis, ipos=ipos))
+    with pytest.raises(DescriptionError, match=message):
+        generator.read(path)
+    assert "WARNING" not in capfd.readouterr().out     # MuJoCo's warning is not printed
+
+
+# ------------------------------------------------------------------ 4. the output folder
+def test_generate_never_replaces_a_folder_that_is_not_a_build(tmp_path):
+    """A folder of the robot's name without a manifest was deleted by the build's swap."""
+    out = tmp_path / "out"
+    (out / "planar2").mkdir(parents=True)
+    (out / "planar2" / "important.txt").write_text("mine")
+    with pytest.raises(BuildError, match=r"planar2: exists and is not a build folder"):
+        generator.generate("planar2", out=out)
+    assert (out / "planar2" / "important.txt").read_text() == "mine"
+    assert sorted(p.name for p in out.iterdir()) == ["planar2"]     # nothing else written
+
+
+def test_generate_never_replaces_a_file_or_a_link(tmp_path):
+    from generator.emit import check_replaceable
+    """A plain file of the robot's name was renamed to .old-<name>-* and left there."""
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "planar2").write_text("mine")
+    with pytest.raises(BuildError, match=r"planar2: exists and is a file"):
+        generator.generate("planar2", out=out)
+    assert (out / "planar2").read_text() == "mine"
+    (out / "planar2").unlink()
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "elsewhere" / "manifest.json").write_text("{}")
+    os.symlink(tmp_path / "elsewhere", out / "planar2")
+    with pytest.raises(BuildError, match=r"planar2: exists and is a symbolic link"):
+        check_replaceable(out / "planar2")
+
+
+def test_a_build_folder_or_nothing_may_be_replaced(tmp_path):
+    from generator.emit import check_replaceable
+    check_replaceable(tmp_path / "absent")
+    (tmp_path / "old").mkdir()
+    (tmp_path / "old" / "manifest.json").write_text("{}")     # an earlier build, any format
+    check_replaceable(tmp_path / "old")
+
+
+# ------------------------------------------------------------------ 5. small arms
+SMALL = """name: micro
+convention: standard
+joints:
+{rows}"""
+ROW = ("  - {{a: 1.0e-3, alpha: 0, d: 0, inertial: {{mass: 1.0e-6, com: [-5.0e-4, 0, 0], "
+       "inertia: {{ixx: 1.0e-14, iyy: 1.0e-13, izz: {izz}}}}}}}\n")
+
+
+def test_a_millimetre_arm_is_judged_by_its_conditioning(tmp_path):
+    """Milligram links 1 mm long (M's eigenvalues 2e-13 and 2e-12, well conditioned) were
+    refused as singular by a threshold of 1e-9 kg m^2 absolute; a joint that moves nothing is
+    still refused."""
+    path = tmp_path / "micro.yaml"
+    path.write_text(SMALL.format(rows=ROW.format(izz="1.0e-13") * 2))
+    chain = generator.read(path)
+    M, _ = validate.mass_matrix_and_gravity(chain, [0.3, -0.7])
+    assert M[0, 0] < 1e-11                                   # the case the old floor refused
+    path.write_text(SMALL.format(rows=ROW.format(izz="1.0e-13") + "  - {a: 1.0e-3, alpha: 0, d: 0}\n"))
+    with pytest.raises(DescriptionError, match=r"joints\[1\] \(q2\): the mass matrix is singular"):
+        generator.read(path)
