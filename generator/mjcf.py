@@ -339,6 +339,56 @@ def _check_finite(model, src: Path, bodies: list[str]) -> None:
                                "numbers")
 
 
+def _owner(model, body: int, path: list[int]) -> int:
+    """The chain position (index into ``path``) of the chain body that ``body`` hangs from
+    rigidly for this chain, or -1 for a body that is not below the base."""
+    on_path = {b: k for k, b in enumerate(path)}
+    while body not in on_path:
+        if body == 0:
+            return -1
+        body = int(model.body_parentid[body])
+    return on_path[body]
+
+
+def _constraints(model, src: Path, path: list[int], joints: list[Joint]) -> list[str]:
+    """DescriptionError for an active equality constraint that closes a loop or couples joints
+    of the chain (the chain's dynamics would silently be those of another mechanism); else the
+    labels of the active constraints that touch nothing the chain moves (a gripper's coupled
+    fingers below the tip, frozen at qpos0), which are ignored. Tendon and other constraints
+    are ignored too (the chain has no tendons; MuJoCo's own dynamics would add their forces)."""
+    mujoco = _mujoco()
+    eq = mujoco.mjtEq
+    chain_joints = {j.name for j in joints}
+    jnames, bodies = joint_names(model), body_names(model)
+    ignored = []
+    for i in range(model.neq):
+        if not bool(model.eq_active0[i]):
+            continue
+        kind, a, b = int(model.eq_type[i]), int(model.eq_obj1id[i]), int(model.eq_obj2id[i])
+        label = f"{model.equality(i).name or i!s:.60}"
+        if kind == int(eq.mjEQ_JOINT):
+            named = [jnames[x] for x in (a, b) if x >= 0]
+            if chain_joints & set(named):
+                raise DescriptionError(src, f"equality/joint[{label}]", f"couples the chain's joint(s) "
+                                       f"{', '.join(sorted(chain_joints & set(named)))}; coupled "
+                                       "joints are not supported (a serial chain of independent "
+                                       "joints; deactivate it with active=\"false\" or choose "
+                                       "another chain)")
+        elif kind in (int(eq.mjEQ_CONNECT), int(eq.mjEQ_WELD)):
+            objtype = int(model.eq_objtype[i]) if hasattr(model, "eq_objtype") else 1
+            if objtype == int(mujoco.mjtObj.mjOBJ_SITE):
+                a, b = int(model.site_bodyid[a]), int(model.site_bodyid[b])
+            ends = [_owner(model, x, path) for x in (a, b)]
+            if ends[0] != ends[1] and max(ends) >= 1:
+                raise DescriptionError(src, f"equality/{'connect' if kind == int(eq.mjEQ_CONNECT) else 'weld'}"
+                                       f"[{label}]", f"joins bodies {bodies[a]!r} and {bodies[b]!r}, "
+                                       "which the chain's joints move apart: a closed loop, which a "
+                                       "serial chain cannot describe (deactivate it with "
+                                       "active=\"false\" or choose another chain)")
+        ignored.append(label)
+    return ignored
+
+
 def _gravity(model, base_body: int) -> tuple[float, float, float]:
     """<option gravity> in the base body's frame at qpos0 [m/s^2] (zero if disabled)."""
     mujoco = _mujoco()
@@ -375,6 +425,11 @@ def chain_from_mjcf(path: Path, name: str, base: str | None = None, tip: str | N
              "the chain frozen at qpos0")]
     if springs:
         info.append(("ignored", f"joint springs (stiffness) of {', '.join(springs)}"))
+    constraints = len(_constraints(model, src, path_bodies, joints))
+    if constraints or model.ntendon:   # counts only: their names stay out of generated files
+        info.append(("ignored", ", ".join(
+            ([f"{constraints} equality constraint(s) off the chain"] if constraints else [])
+            + ([f"{model.ntendon} tendon(s)"] if model.ntendon else []))))
     joints = [_checked_joint(j, k, src) for k, j in enumerate(joints)]
     for b in path_bodies:
         element_name(bodies[b], src, f"body[{b}]@name", "body")

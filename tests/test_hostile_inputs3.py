@@ -173,3 +173,44 @@ def test_a_millimetre_arm_is_judged_by_its_conditioning(tmp_path):
     path.write_text(SMALL.format(rows=ROW.format(izz="1.0e-13") + "  - {a: 1.0e-3, alpha: 0, d: 0}\n"))
     with pytest.raises(DescriptionError, match=r"joints\[1\] \(q2\): the mass matrix is singular"):
         generator.read(path)
+
+
+# ------------------------------------------------------------------ 6. MJCF equality constraints
+TWO_LINKS = (
+    '<mujoco><worldbody><body name="l1"><joint name="j1" type="hinge" axis="0 0 1"/>'
+    '<inertial pos="0.5 0 0" mass="1" diaginertia="0.01 0.1 0.1"/>'
+    '<body name="l2" pos="1 0 0"><joint name="j2" type="hinge" axis="0 0 1"/>'
+    '<inertial pos="0.5 0 0" mass="1" diaginertia="0.01 0.1 0.1"/>'
+    '<body name="f1"><joint name="fj1" type="slide" axis="1 0 0"/>'
+    '<inertial pos="0.1 0 0" mass="0.1" diaginertia="0.001 0.001 0.001"/></body>'
+    '<body name="f2"><joint name="fj2" type="slide" axis="1 0 0"/>'
+    '<inertial pos="0.1 0 0" mass="0.1" diaginertia="0.001 0.001 0.001"/></body>'
+    '</body></body></worldbody><equality>{eq}</equality></mujoco>')
+
+
+@pytest.mark.parametrize("eq, message", [
+    ('<joint name="c" joint1="j1" joint2="j2"/>', r"equality/joint\[c\]: couples the chain's joint"),
+    ('<connect body1="l2" body2="world" anchor="1 0 0"/>',
+     r"equality/connect\[0\]: joins bodies 'l2' and 'world', .* a closed loop"),
+    ('<weld body1="l1" body2="l2"/>', r"equality/weld\[0\]: .* a closed loop"),
+])
+def test_mjcf_constraints_on_the_chain_are_refused(tmp_path, eq, message):
+    """They were ignored: the chain's M and G were those of another mechanism, silently."""
+    pytest.importorskip("mujoco")
+    path = tmp_path / "arm.xml"
+    path.write_text(TWO_LINKS.format(eq=eq))
+    with pytest.raises(DescriptionError, match=message):
+        generator.read(path, tip="l2")
+
+
+@pytest.mark.parametrize("eq, ignored", [
+    ('<joint joint1="fj1" joint2="fj2"/>', "1 equality constraint(s) off the chain"),
+    ('<weld body1="f1" body2="l2"/>', "1 equality constraint(s) off the chain"),
+    ('<connect body1="l2" body2="world" anchor="1 0 0" active="false"/>', None),
+])
+def test_mjcf_constraints_off_the_chain_are_recorded_as_ignored(tmp_path, eq, ignored):
+    pytest.importorskip("mujoco")
+    path = tmp_path / "arm.xml"
+    path.write_text(TWO_LINKS.format(eq=eq))
+    info = dict(generator.read(path, tip="l2").info)
+    assert info.get("ignored") == ignored
