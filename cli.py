@@ -106,7 +106,7 @@ def cmd_list(args: argparse.Namespace) -> int:
 def _list_one(robot: str, xacro: bool = False) -> int:
     """One description: a URDF's, xacro's or MJCF's tree (links, joints, chains), or a chain's
     joints. Each format is read by its own reader (an MJCF or xacro file is not YAML)."""
-    from generator.robots import effective_source_options, load_yaml, read, resolve
+    from generator.robots import described_file, effective_source_options, load_yaml, read, resolve
     path = resolve(robot)
     suffix = path.suffix.lower()
     packages, xacro = effective_source_options(None, xacro)
@@ -121,7 +121,7 @@ def _list_one(robot: str, xacro: bool = False) -> int:
     if urdf is None:
         data = load_yaml(path)
         if isinstance(data.get("urdf"), str):
-            urdf = (path.parent / data["urdf"]).resolve()
+            urdf = described_file(path, data["urdf"], "urdf")
     if urdf is None:
         chain = read(path)
         print(f"{path}: {chain.kind} chain, {chain.n} joints {chain.base_link} -> {chain.tip_link}")
@@ -148,7 +148,7 @@ def _urdf_tree(tree) -> _Tree:  # type: ignore[no-untyped-def]
     children = {link: [(name, tree.joints[name].type, tree.joints[name].type in MOVING,
                         tree.joints[name].child) for name in names]
                 for link, names in tree.children.items()}
-    return _Tree(f"{tree.source}: robot {tree.name!r}, {len(tree.links)} links, "
+    return _Tree(f"{tree.source}: robot {tree.name!r:.200}, {len(tree.links)} links, "
                  f"{len(tree.joints)} joints ({moving} moving)", tree.root, children)
 
 

@@ -327,6 +327,14 @@ def inertia_mode(data: dict[str, Any], source: str | Path | None,
     return mode
 
 
+def listing(names, limit: int = 20) -> str:
+    """``names`` comma-separated for a message, the first ``limit`` of them when there are more
+    (a file with thousands of links gets a message of one line, not of many kilobytes)."""
+    names = list(names)
+    shown = ", ".join(str(n) for n in names[:limit])
+    return shown if len(names) <= limit else f"{shown}, ... ({len(names)} in all)"
+
+
 def element_name(value: Any, source: str | Path | None, field_name: str, what: str = "joint") -> str:
     """A joint or link name: a non-empty string of printable characters, at most NAME_MAX long."""
     if not isinstance(value, str) or not value or not value.isprintable():

@@ -9,6 +9,8 @@ file except through one of these (LaTeX has its own, latex/tables.tex_text).
   line breaks (so no backslash-newline splice either).
 * XML: :func:`xml_comment` gives text that is safe inside ``<!-- ... -->`` (attribute values go
   through xml.sax.saxutils.quoteattr).
+* Markdown: :func:`markdown_text` gives inline text that renders as written (no markup, no
+  HTML).
 """
 
 from __future__ import annotations
@@ -69,3 +71,13 @@ def xml_comment(text: object) -> str:
     while "--" in out:
         out = out.replace("--", "- -")
     return out + " " if out.endswith("-") else out
+
+
+_MARKDOWN_PUNCTUATION = re.compile(r"([!-/:-@\[-`{-~])")
+
+
+def markdown_text(text: object) -> str:
+    """``text`` as inline Markdown that renders literally: printable ASCII (other characters as
+    \\xNN text, line breaks included), every ASCII punctuation character backslash-escaped
+    (CommonMark allows it for each one), so no emphasis, link, code span or HTML tag."""
+    return _MARKDOWN_PUNCTUATION.sub(r"\\\1", _hex_escapes(str(text)))

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from .description import (INF, JOINT_MAX, LENGTH_MAX, POSITION_LIMIT_MAX, Chain, Inertial, Joint,
-                          check_chain, check_inertial, element_name, gravity_vector, number)
+                          check_chain, check_inertial, element_name, gravity_vector, listing, number)
 from .errors import DescriptionError, GeneratorError
 from .transforms import Step, xyz_rpy_steps
 from .urdf import merge
@@ -195,7 +195,7 @@ def _select(model, src: Path, base: str | None, tip: str | None, bodies: list[st
     base = base or "world"
     if base not in names:
         raise DescriptionError(src, "base", f"unknown base body {base!r}; bodies are: "
-                               f"{', '.join(sorted(names))}")
+                               f"{listing(sorted(names))}")
     b0 = names[base]
     if tip is None:
         leaves, stack = [], [b0]
@@ -206,11 +206,11 @@ def _select(model, src: Path, base: str | None, tip: str | None, bodies: list[st
                 leaves.append(bodies[cur])
         if len(leaves) != 1:
             raise DescriptionError(src, "tip", f"several leaf bodies below {base!r}: "
-                                   f"{', '.join(sorted(leaves))}; choose one with --tip / 'tip:'")
+                                   f"{listing(sorted(leaves))}; choose one with --tip / 'tip:'")
         tip = leaves[0]
     if tip not in names:
         raise DescriptionError(src, "tip", f"unknown tip body {tip!r}; bodies are: "
-                               f"{', '.join(sorted(names))}")
+                               f"{listing(sorted(names))}")
     path, cur = [], names[tip]
     while cur != b0:
         if cur == 0:

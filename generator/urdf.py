@@ -22,7 +22,7 @@ from xml.etree.ElementTree import Element, ParseError
 
 from .description import (ANGLE_MAX, AXIS_MAX, INERTIA_MAX, INF, JOINT_MAX, LENGTH_MAX, MASS_MAX,
                           POSITION_LIMIT_MAX, URDF_INERTIA_HINT, Chain, Inertial, Joint, check_chain,
-                          check_inertial, element_name, number, snap_steps)
+                          check_inertial, element_name, listing, number, snap_steps)
 from .errors import DescriptionError
 from .transforms import Step, axis_angle_matrix, rpy_matrix, steps_matrix, xyz_rpy_steps
 
@@ -280,16 +280,16 @@ def chain_from_urdf(tree: UrdfTree, name: str, base: str | None = None, tip: str
     base = base or tree.root
     if base not in tree.links:
         raise DescriptionError(src, "base", f"unknown base link {base!r}; links are: "
-                               f"{', '.join(sorted(tree.links))}")
+                               f"{listing(sorted(tree.links))}")
     if tip is None:
         leaves = leaves_below(tree, base)
         if len(leaves) != 1:
             raise DescriptionError(src, "tip", f"several leaf links below {base!r}: "
-                                   f"{', '.join(leaves)}; choose one with --tip / 'tip:'")
+                                   f"{listing(leaves)}; choose one with --tip / 'tip:'")
         tip = leaves[0]
     if tip not in tree.links:
         raise DescriptionError(src, "tip", f"unknown tip link {tip!r}; links are: "
-                               f"{', '.join(sorted(tree.links))}")
+                               f"{listing(sorted(tree.links))}")
     # Path of joints from base to tip.
     path: list[str] = []
     link = tip
@@ -310,7 +310,7 @@ def chain_from_urdf(tree: UrdfTree, name: str, base: str | None = None, tip: str
     off_chain = sorted(set(extras) - set(moving_on_path))
     if off_chain:
         raise DescriptionError(src, f"joints.{off_chain[0]}", "armature and friction apply to the "
-                               f"moving joints of the chain only: {', '.join(moving_on_path)}")
+                               f"moving joints of the chain only: {listing(moving_on_path)}")
 
     origins = {jname: tree.joints[jname].origin for jname in path}
     if snap_angles:

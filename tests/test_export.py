@@ -283,3 +283,14 @@ def test_export_declares_what_the_wrapper_defines(tmp_path, planar2):
     header.write_text(wrong)
     out = subprocess.run([cc, *unity], capture_output=True, text=True, timeout=120)
     assert out.returncode != 0 and "conflicting types" in out.stderr
+
+
+def test_export_readme_escapes_names_for_markdown(planar2):
+    """Joint names went into the export's README.md as they were: `a<b>&c` an HTML tag there."""
+    import json
+    from generator.export import render_export
+    manifest = json.loads((Path(planar2.folder) / "manifest.json").read_text())
+    manifest["joint_names"] = ["a<b>&c", "x_1*[y](z)`"]
+    readme = render_export(manifest, Path(planar2.folder))["README.md"].decode("ascii")
+    assert r"a\<b\>\&c" in readme and r"x\_1\*\[y\]\(z\)\`" in readme
+    assert "<b>" not in readme and "[y](z)" not in readme

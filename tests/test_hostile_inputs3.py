@@ -214,3 +214,22 @@ def test_mjcf_constraints_off_the_chain_are_recorded_as_ignored(tmp_path, eq, ig
     path.write_text(TWO_LINKS.format(eq=eq))
     info = dict(generator.read(path, tip="l2").info)
     assert info.get("ignored") == ignored
+
+
+# ------------------------------------------------------------------ 7. message sizes
+def test_a_tree_of_many_leaves_gets_a_one_line_message(tmp_path):
+    """The 'several leaf links' message listed all of them (34 KB for 5000 leaves)."""
+    leaves = "".join(f'<link name="leaf{i}"/><joint name="j{i}" type="fixed"><parent link="base"/>'
+                     f'<child link="leaf{i}"/></joint>' for i in range(500))
+    path = tmp_path / "t.urdf"
+    path.write_text(f'<robot name="t"><link name="base"/>{leaves}</robot>')
+    with pytest.raises(DescriptionError, match=r"several leaf links .*\(500 in all\)") as info:
+        generator.read(path)
+    assert len(str(info.value)) < 600
+
+
+def test_list_of_a_yaml_naming_an_impossible_urdf_path_is_one_line(tmp_path, capsys):
+    """`list` resolved the YAML's urdf: itself: a NUL character was a ValueError traceback."""
+    import cli
+    assert cli.main(["list", str(yaml_naming(tmp_path, '"a\\0b.urdf"'))]) != 0
+    assert "urdf: expected a path" in capsys.readouterr().err

@@ -32,6 +32,7 @@ import jinja2
 
 from ..c_api import comment_text, render_header, size_macros
 from ..errors import BuildError
+from ..escape import markdown_text
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 MARKER = ".robot-dyngen-export"
@@ -130,7 +131,9 @@ def render_export(manifest: Mapping[str, Any], build: Path,
             functions=_example_functions(robot, n, functions), **ctx),
         "CMakeLists.txt": _ENV.get_template("CMakeLists.txt.j2").render(**ctx),
         f"cmake/{robot}_dynamicsConfig.cmake.in": _ENV.get_template("Config.cmake.in.j2").render(**ctx),
-        "README.md": _ENV.get_template("README.md.j2").render(**ctx),
+        "README.md": _ENV.get_template("README.md.j2").render(**{
+            **ctx, "banner": markdown_text(banner),
+            "joint_names": [markdown_text(j) for j in manifest["joint_names"]]}),
         "SOURCE.txt": _source_text(manifest, banner),
         "export.json": json.dumps(_export_json(manifest), indent=2, sort_keys=True) + "\n",
     }
