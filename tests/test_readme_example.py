@@ -27,3 +27,25 @@ def test_readme_controller_example_runs(capsys):
     assert 1e-4 < metrics["max_position_error"] < 5e-2      # the payload makes the tip sag
     out = capsys.readouterr().out
     assert "by hand: max tip error" in out and "simulate: max tip error" in out
+
+
+def _block(name: str) -> str:
+    match = re.search(rf"<!-- example: {name} [^>]*-->\s*```python\n(.*?)```", README.read_text(), re.S)
+    assert match, f"README: the {name} example block is missing"
+    return match.group(1)
+
+
+def test_readme_use_and_parameter_examples_run(planar2):
+    """The "Use" block and the parameters block after it run as printed, on planar2 instead of
+    panda (the same calls; planar2's groups build in seconds): every name they use is defined."""
+    code = _block("use").replace('generator.load("panda")', 'generator.load("planar2")')
+    assert 'generator.load("planar2")' in code
+    namespace: dict[str, object] = {}
+    exec(compile(code, str(README) + ":use-example", "exec"), namespace)          # our own README
+    exec(compile(_block("parameters"), str(README) + ":parameters-example", "exec"), namespace)
+    robot, q, qd, qdd = (namespace[k] for k in ("robot", "q", "qd", "qdd"))
+    # planar2 has no armature or friction: the rigid torques are the inverse dynamics
+    np.testing.assert_allclose(namespace["Y"] @ robot.parameters, robot.inverse_dynamics(q, qd, qdd),
+                               rtol=1e-9, atol=1e-12)
+    assert namespace["Ms"].shape == (100, robot.n, robot.n)
+
