@@ -102,6 +102,16 @@ def _attr(el: Element | None, key: str, src: Path, where: str, default: float, l
     return _floats(el.get(key), 1, src, f"{where}@{key}", [default], limit)[0]
 
 
+def _at_most_one(el: Element, tags: tuple[str, ...], src: Path, where: str) -> None:
+    """DescriptionError when ``el`` has more than one child element of one of ``tags`` (which
+    of two <axis> elements counts would be the reader's choice, silently)."""
+    for tag in tags:
+        count = len(el.findall(tag))
+        if count > 1:
+            raise DescriptionError(src, f"{where}/{tag}", f"<{tag}> given {count} times; at most "
+                                   "one is allowed")
+
+
 def parse_urdf(path: Path) -> UrdfTree:
     """Parse a URDF file safely into a validated tree."""
     src = Path(path)
@@ -129,6 +139,7 @@ def parse_urdf(path: Path) -> UrdfTree:
         where = f"link[{name}]"
         if name in links:
             raise DescriptionError(src, where, "link name used twice")
+        _at_most_one(el, ("inertial",), src, where)
         links[name] = _inertial(el.find("inertial"), src, where)
 
     joints: dict[str, UrdfJoint] = {}
@@ -146,6 +157,8 @@ def parse_urdf(path: Path) -> UrdfTree:
         if jtype not in KNOWN_TYPES:
             raise DescriptionError(src, f"{where}@type",
                                    f"unknown joint type {jtype!r}; valid: {', '.join(KNOWN_TYPES)}")
+        _at_most_one(el, ("parent", "child", "origin", "axis", "limit", "dynamics", "mimic"),
+                     src, where)
         parent_el, child_el = el.find("parent"), el.find("child")
         parent = parent_el.get("link") if parent_el is not None else None
         child = child_el.get("link") if child_el is not None else None
@@ -213,6 +226,7 @@ def _inertial(el: Element | None, src: Path, where: str) -> Inertial:
     """A URDF <inertial>, re-expressed with link-frame axes (the inertial rpy rotated away)."""
     if el is None:
         return Inertial()
+    _at_most_one(el, ("origin", "mass", "inertia"), src, f"{where}/inertial")
     mass_el = el.find("mass")
     if mass_el is None or mass_el.get("value") is None:
         raise DescriptionError(src, f"{where}/inertial/mass", "missing <mass value=...>")

@@ -233,3 +233,26 @@ def test_list_of_a_yaml_naming_an_impossible_urdf_path_is_one_line(tmp_path, cap
     import cli
     assert cli.main(["list", str(yaml_naming(tmp_path, '"a\\0b.urdf"'))]) != 0
     assert "urdf: expected a path" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ 8. repeated elements
+@pytest.mark.parametrize("old, new, field", [
+    ('<axis xyz="0 0 1"/>', '<axis xyz="0 0 1"/><axis xyz="1 0 0"/>', r"joint\[j1\]/axis: <axis> given 2"),
+    ('<parent link="base"/>', '<parent link="base"/><parent link="l1"/>', r"joint\[j1\]/parent: "),
+    ('<mass value="{mass}"/>', '<mass value="{mass}"/><mass value="5"/>',
+     r"link\[l1\]/inertial/mass: <mass> given 2"),
+])
+def test_a_repeated_urdf_element_is_an_error(tmp_path, old, new, field):
+    """The reader took the first of two <axis> (or <mass>, <parent>) elements, silently."""
+    path = tmp_path / "t.urdf"
+    path.write_text(URDF.replace(old, new).format(mass=1))
+    with pytest.raises(DescriptionError, match=field):
+        generator.read(path)
+
+
+def test_a_yaml_merge_key_is_refused_by_name(tmp_path):
+    """Was 'could not determine a constructor for the tag ...merge'."""
+    path = tmp_path / "arm.yaml"
+    path.write_text("name: x\n<<: {convention: standard}\njoints: []\n")
+    with pytest.raises(DescriptionError, match=r"merge keys \(<<\) are not supported"):
+        generator.read(path)
