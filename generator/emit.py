@@ -491,20 +491,31 @@ class Staging:
         return self.target
 
 
+# Keys every manifest this generator has written holds, in every format version: a folder whose
+# manifest.json lacks them (a web app's, a package's) is not a build.
+BUILD_MANIFEST_KEYS = ("format_version", "robot", "description_hash", "artifacts")
+
+
 def check_replaceable(target: Path) -> None:
-    """BuildError unless ``target`` is absent or a build folder (a folder, not a link, holding a
-    manifest.json): a build replaces only an earlier build, never a user's own folder or file
-    that happens to have the robot's name."""
+    """BuildError unless ``target`` is absent or a build folder (a folder, not a link, whose
+    manifest.json is a JSON object with the keys of a build's manifest, of any format version):
+    a build replaces only an earlier build, never a user's own folder or file that happens to
+    have the robot's name."""
     if not os.path.lexists(target):
         return
+    fix = "remove it or write the build elsewhere (--out, or ROBOTGEN_GENERATED_DIR)"
     if target.is_symlink() or not target.is_dir():
         what = "a symbolic link" if target.is_symlink() else "a file"
-        raise BuildError(f"{target}: exists and is {what}, not a build folder; remove it or "
-                         "write the build elsewhere (--out, or ROBOTGEN_GENERATED_DIR)")
-    if not (target / manifest_mod.FILE_NAME).is_file():
-        raise BuildError(f"{target}: exists and is not a build folder (no {manifest_mod.FILE_NAME}), "
-                         "so a build will not replace it; remove it or write the build elsewhere "
-                         "(--out, or ROBOTGEN_GENERATED_DIR)")
+        raise BuildError(f"{target}: exists and is {what}, not a build folder; {fix}")
+    path = target / manifest_mod.FILE_NAME
+    try:
+        with open(path, "rb") as fh:
+            data = json.loads(fh.read(1 << 24))
+    except (OSError, ValueError):     # missing, unreadable, not JSON (or over 16 MB)
+        data = None
+    if not (isinstance(data, dict) and all(k in data for k in BUILD_MANIFEST_KEYS)):
+        raise BuildError(f"{target}: exists and is not a build folder (no {manifest_mod.FILE_NAME} "
+                         f"of this generator), so a build will not replace it; {fix}")
 
 
 def _swap_into_place(tmp: Path, target: Path, keep_documents: bool) -> None:

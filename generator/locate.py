@@ -44,7 +44,7 @@ def resolve(robot: str | Path) -> Path:
                                     f"{', '.join(SUFFIXES)} (got {path.suffix[:40]!r})")
         try:
             if not path.is_file():
-                raise UnknownRobotError(f"{text}: no such description file")
+                raise UnknownRobotError(f"{text:.300}: no such description file")
             return path.resolve()
         except (OSError, RuntimeError) as exc:   # RuntimeError: a loop of symbolic links
             reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)

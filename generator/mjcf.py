@@ -21,6 +21,7 @@ rotated into the base body's frame at qpos0.
 from __future__ import annotations
 
 import math
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -48,6 +49,9 @@ def _mujoco():
     return mujoco
 
 
+_COMPILE_LOCK = threading.Lock()
+
+
 def compile_model(path: Path):
     """MuJoCo's compiled model (mujoco.MjModel) of an MJCF file; errors name the file."""
     mujoco = _mujoco()
@@ -55,18 +59,21 @@ def compile_model(path: Path):
     if not path.is_file():
         raise DescriptionError(path, None, "no such MJCF file")
     warnings: list[str] = []
-    previous = mujoco.get_mju_user_warning()
-    mujoco.set_mju_user_warning(warnings.append)   # instead of printing them to the terminal
-    try:
-        model = mujoco.MjModel.from_xml_path(str(path))
-    except ValueError as exc:   # MuJoCo's compiler and XML errors
-        text = " ".join(str(exc).split())
-        raise DescriptionError(path, None, f"MuJoCo cannot compile this MJCF file: {text:.400}") from None
-    finally:
-        mujoco.set_mju_user_warning(previous)
-    # MuJoCo reads "nan" as a number and only warns; a NaN it then replaces (an inertial pos,
-    # for one) would reach the chain as some other value
-    nan = [w for w in warnings if "nan" in w.lower()]
+    # MuJoCo's warning handler is one per process: compiles take turns, each restoring the
+    # handler it found (another thread's simulation warnings meanwhile land in this list)
+    with _COMPILE_LOCK:
+        previous = mujoco.get_mju_user_warning()
+        mujoco.set_mju_user_warning(warnings.append)   # instead of printing them to the terminal
+        try:
+            model = mujoco.MjModel.from_xml_path(str(path))
+        except ValueError as exc:   # MuJoCo's compiler and XML errors
+            text = " ".join(str(exc).split())
+            raise DescriptionError(path, None, f"MuJoCo cannot compile this MJCF file: {text:.400}") from None
+        finally:
+            mujoco.set_mju_user_warning(previous)
+    # MuJoCo reads "nan" as a number and only warns ("XML contains a 'NaN'"); a NaN it then
+    # replaces (an inertial pos, for one) would reach the chain as some other value
+    nan = [w for w in warnings if "xml contains a 'nan'" in w.lower()]
     if nan:
         raise DescriptionError(path, None, f"a number is NaN (MuJoCo: {nan[0].strip():.200}); "
                                "expected finite numbers in every attribute")
@@ -334,32 +341,60 @@ def _check_finite(model, src: Path, bodies: list[str]) -> None:
         for j in np.flatnonzero(~np.isfinite(values).all(axis=1)):
             raise DescriptionError(src, f"joint[{names[j]}]@{attribute}",
                                    "not finite (NaN or infinity); expected finite numbers")
-    if not np.isfinite(np.asarray(model.qpos0, dtype=float)).all():
-        raise DescriptionError(src, "joint@ref", "not finite (NaN or infinity); expected finite "
-                               "numbers")
+    qpos0 = np.asarray(model.qpos0, dtype=float)
+    for j in range(model.njnt):
+        if not np.isfinite(qpos0[int(model.jnt_qposadr[j])]).all():
+            raise DescriptionError(src, f"joint[{names[j]}]@ref", "not finite (NaN or infinity); "
+                                   "expected a finite number")
 
 
-def _owner(model, body: int, path: list[int]) -> int:
-    """The chain position (index into ``path``) of the chain body that ``body`` hangs from
-    rigidly for this chain, or -1 for a body that is not below the base."""
-    on_path = {b: k for k, b in enumerate(path)}
-    while body not in on_path:
-        if body == 0:
-            return -1
+def _stage(model, body: int, path: list[int]) -> int:
+    """How many chain joints lie between the base and ``body`` as the chain sees it: the count
+    at ``body``'s nearest ancestor on the path (a body hanging off the chain is rigid with it;
+    one above the base, or the base, 0). Two bodies are moved apart by the chain's joints
+    exactly when their stages differ."""
+    counts, total = {path[0]: 0}, 0
+    for b in path[1:]:
+        total += int(model.body_jntnum[b])
+        counts[b] = total
+    while body not in counts:
+        if body <= 0:
+            return 0
         body = int(model.body_parentid[body])
-    return on_path[body]
+    return counts[body]
+
+
+def _tendon_bodies_and_joints(model, t: int) -> tuple[list[int], list[int]]:
+    """The bodies (of its sites and wrapping geoms) and the joints a tendon passes over."""
+    mujoco = _mujoco()
+    wrap = mujoco.mjtWrap
+    bodies, joints = [], []
+    for w in range(int(model.tendon_adr[t]), int(model.tendon_adr[t]) + int(model.tendon_num[t])):
+        kind, obj = int(model.wrap_type[w]), int(model.wrap_objid[w])
+        if kind == int(wrap.mjWRAP_JOINT):
+            joints.append(obj)
+        elif kind == int(wrap.mjWRAP_SITE):
+            bodies.append(int(model.site_bodyid[obj]))
+        elif kind in (int(wrap.mjWRAP_SPHERE), int(wrap.mjWRAP_CYLINDER)):
+            bodies.append(int(model.geom_bodyid[obj]))
+    return bodies, joints
 
 
 def _constraints(model, src: Path, path: list[int], joints: list[Joint]) -> list[str]:
     """DescriptionError for an active equality constraint that closes a loop or couples joints
     of the chain (the chain's dynamics would silently be those of another mechanism); else the
     labels of the active constraints that touch nothing the chain moves (a gripper's coupled
-    fingers below the tip, frozen at qpos0), which are ignored. Tendon and other constraints
-    are ignored too (the chain has no tendons; MuJoCo's own dynamics would add their forces)."""
+    fingers below the tip, frozen at qpos0), which are ignored.
+
+    joint: refused when it names a chain joint; connect and weld: when the chain's joints move
+    its two bodies apart; tendon: when a tendon it names passes over a chain joint or over
+    bodies the chain moves apart; any other kind (flex, distance): refused."""
     mujoco = _mujoco()
     eq = mujoco.mjtEq
     chain_joints = {j.name for j in joints}
     jnames, bodies = joint_names(model), body_names(model)
+    fix = ("; a serial chain cannot describe it (deactivate it with active=\"false\" or choose "
+           "another chain with --base/--tip)")
     ignored = []
     for i in range(model.neq):
         if not bool(model.eq_active0[i]):
@@ -367,24 +402,35 @@ def _constraints(model, src: Path, path: list[int], joints: list[Joint]) -> list
         kind, a, b = int(model.eq_type[i]), int(model.eq_obj1id[i]), int(model.eq_obj2id[i])
         label = f"{model.equality(i).name or i!s:.60}"
         if kind == int(eq.mjEQ_JOINT):
-            named = [jnames[x] for x in (a, b) if x >= 0]
-            if chain_joints & set(named):
-                raise DescriptionError(src, f"equality/joint[{label}]", f"couples the chain's joint(s) "
-                                       f"{', '.join(sorted(chain_joints & set(named)))}; coupled "
-                                       "joints are not supported (a serial chain of independent "
-                                       "joints; deactivate it with active=\"false\" or choose "
-                                       "another chain)")
+            named = chain_joints & {jnames[x] for x in (a, b) if x >= 0}
+            if named:
+                raise DescriptionError(src, f"equality/joint[{label}]", "couples the chain's "
+                                       f"joint(s) {', '.join(sorted(named))}" + fix)
         elif kind in (int(eq.mjEQ_CONNECT), int(eq.mjEQ_WELD)):
-            objtype = int(model.eq_objtype[i]) if hasattr(model, "eq_objtype") else 1
-            if objtype == int(mujoco.mjtObj.mjOBJ_SITE):
+            if int(model.eq_objtype[i]) == int(mujoco.mjtObj.mjOBJ_SITE):
                 a, b = int(model.site_bodyid[a]), int(model.site_bodyid[b])
-            ends = [_owner(model, x, path) for x in (a, b)]
-            if ends[0] != ends[1] and max(ends) >= 1:
-                raise DescriptionError(src, f"equality/{'connect' if kind == int(eq.mjEQ_CONNECT) else 'weld'}"
-                                       f"[{label}]", f"joins bodies {bodies[a]!r} and {bodies[b]!r}, "
-                                       "which the chain's joints move apart: a closed loop, which a "
-                                       "serial chain cannot describe (deactivate it with "
-                                       "active=\"false\" or choose another chain)")
+            if _stage(model, a, path) != _stage(model, b, path):
+                tag = "connect" if kind == int(eq.mjEQ_CONNECT) else "weld"
+                raise DescriptionError(src, f"equality/{tag}[{label}]", f"joins bodies {bodies[a]!r} "
+                                       f"and {bodies[b]!r}, which the chain's joints move apart: a "
+                                       "closed loop" + fix)
+        elif kind == int(eq.mjEQ_TENDON):
+            for t in (a, b):
+                if t < 0:
+                    continue
+                on, over = _tendon_bodies_and_joints(model, t)
+                named = chain_joints & {jnames[j] for j in over}
+                if named or len({_stage(model, x, path) for x in on}) > 1:
+                    what = (f"joint(s) {', '.join(sorted(named))}" if named
+                            else "bodies that the chain's joints move apart")
+                    raise DescriptionError(src, f"equality/tendon[{label}]", "couples the chain "
+                                           f"through a tendon over the chain's {what}" + fix)
+        else:
+            names = {int(v): k for k, v in eq.__members__.items()}
+            raise DescriptionError(src, f"equality[{label}]", f"a constraint of kind "
+                                   f"{names.get(kind, kind)} is not supported; valid on a chain's "
+                                   "model: joint, connect, weld and tendon constraints that leave "
+                                   "the chain free" + fix)
         ignored.append(label)
     return ignored
 

@@ -63,6 +63,7 @@ class UrdfTree:
 # A URDF number: decimal, ASCII digits. Python's float() also takes '1_0' (ten), '١٢' and
 # '１' (Unicode digits), 'infinity' and 'nan'; none of them is a number of the format.
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z", re.ASCII)
+_SPACES = re.compile(r"[ \t\n\r]+")     # XML's white space (not str.split's Unicode spaces)
 
 
 def _floats(text: str | None, count: int, src: Path, where: str, default: list[float],
@@ -73,7 +74,7 @@ def _floats(text: str | None, count: int, src: Path, where: str, default: list[f
     if len(text) > 400:
         raise DescriptionError(src, where, f"attribute is {len(text)} characters long; expected "
                                f"{count} number{'s' if count > 1 else ''}")
-    parts = text.split()
+    parts = _SPACES.split(text.strip(" \t\n\r"))
     try:
         if not all(_NUMBER.match(p) for p in parts):
             raise ValueError(text)

@@ -91,5 +91,7 @@ def check_mass_matrix(chain: Chain, samples: int = 3, seed: int = 12345) -> None
             raise DescriptionError(
                 chain.source, _joint_field(chain, k),
                 f"the mass matrix is singular (smallest eigenvalue {eig[0]:.3g}, largest "
-                f"{eig[-1]:.3g}): nothing that this joint moves has mass or inertia about its "
-                "axis; give the links beyond it an inertial, or the joint an armature")
+                f"{eig[-1]:.3g}, a ratio below {SINGULAR_TOL:g}): nothing that this joint moves "
+                "has mass or inertia about its axis, or next to the rest of the arm too little "
+                "to matter (M mixes kg and kg m^2 where prismatic and revolute joints meet); give "
+                "the links beyond it an inertial, or the joint an armature")

@@ -55,7 +55,8 @@ def test_a_file_name_too_long_names_the_field(tmp_path):
 
 @pytest.mark.parametrize("name", ["loop.urdf", "b" * 300 + ".urdf"])
 def test_a_robot_path_that_cannot_be_a_file_is_a_generator_error(tmp_path, name):
-    """Was RuntimeError or OSError from pathlib for a symbolic link loop or an over-long name."""
+    """An over-long name was an OSError from pathlib (a symbolic link loop, which is_file()
+    reports as absent, already gave the generator's error: kept as a guard)."""
     if name == "loop.urdf":
         os.symlink(name, tmp_path / name)
     with pytest.raises(GeneratorError):
@@ -128,8 +129,8 @@ def test_generate_never_replaces_a_folder_that_is_not_a_build(tmp_path):
 
 
 def test_generate_never_replaces_a_file_or_a_link(tmp_path):
-    from generator.emit import check_replaceable
     """A plain file of the robot's name was renamed to .old-<name>-* and left there."""
+    from generator.emit import check_replaceable
     out = tmp_path / "out"
     out.mkdir()
     (out / "planar2").write_text("mine")
@@ -138,17 +139,31 @@ def test_generate_never_replaces_a_file_or_a_link(tmp_path):
     assert (out / "planar2").read_text() == "mine"
     (out / "planar2").unlink()
     (tmp_path / "elsewhere").mkdir()
-    (tmp_path / "elsewhere" / "manifest.json").write_text("{}")
+    (tmp_path / "elsewhere" / "manifest.json").write_text(
+        '{"format_version": 1, "robot": "planar2", "description_hash": "", "artifacts": {}}')
     os.symlink(tmp_path / "elsewhere", out / "planar2")
     with pytest.raises(BuildError, match=r"planar2: exists and is a symbolic link"):
         check_replaceable(out / "planar2")
 
 
-def test_a_build_folder_or_nothing_may_be_replaced(tmp_path):
+def test_a_build_folder_or_nothing_may_be_replaced(tmp_path, planar2):
+    """A folder with someone else's manifest.json (a web app's) is not a build; an earlier
+    build is, in any format version."""
+    import json
     from generator.emit import check_replaceable
     check_replaceable(tmp_path / "absent")
+    check_replaceable(Path(planar2.folder))
+    (tmp_path / "app").mkdir()
+    (tmp_path / "app" / "manifest.json").write_text('{"name": "my-app", "version": "1.0"}')
+    with pytest.raises(BuildError, match=r"app: exists and is not a build folder"):
+        check_replaceable(tmp_path / "app")
+    (tmp_path / "app" / "manifest.json").write_text("[not json")
+    with pytest.raises(BuildError, match=r"not a build folder"):
+        check_replaceable(tmp_path / "app")
     (tmp_path / "old").mkdir()
-    (tmp_path / "old" / "manifest.json").write_text("{}")     # an earlier build, any format
+    manifest = json.loads((Path(planar2.folder) / "manifest.json").read_text())
+    old = {k: manifest[k] for k in ("robot", "description_hash", "artifacts")}
+    (tmp_path / "old" / "manifest.json").write_text(json.dumps({**old, "format_version": 1}))
     check_replaceable(tmp_path / "old")
 
 
@@ -256,3 +271,49 @@ def test_a_yaml_merge_key_is_refused_by_name(tmp_path):
     path.write_text("name: x\n<<: {convention: standard}\njoints: []\n")
     with pytest.raises(DescriptionError, match=r"merge keys \(<<\) are not supported"):
         generator.read(path)
+
+
+TENDON = ('<tendon><fixed name="t"><joint joint="{a}" coef="1"/><joint joint="{b}" coef="-1"/>'
+          '</fixed></tendon>')
+
+
+@pytest.mark.parametrize("a, b, refused", [("j1", "j2", True), ("fj1", "fj2", False)])
+def test_mjcf_tendon_constraints_are_judged_by_their_joints(tmp_path, a, b, refused):
+    """A tendon equality over the chain's joints was ignored like one over a gripper's fingers."""
+    pytest.importorskip("mujoco")
+    path = tmp_path / "arm.xml"
+    text = TWO_LINKS.format(eq='<tendon tendon1="t"/>')
+    path.write_text(text.replace("</mujoco>", TENDON.format(a=a, b=b) + "</mujoco>"))
+    if refused:
+        with pytest.raises(DescriptionError, match=r"equality/tendon\[0\]: couples the chain "
+                           r"through a tendon over the chain's joint\(s\) j1, j2"):
+            generator.read(path, tip="l2")
+    else:
+        info = dict(generator.read(path, tip="l2").info)
+        assert info["ignored"] == "1 equality constraint(s) off the chain, 1 tendon(s)"
+
+
+def test_mjcf_a_weld_between_bodies_no_joint_separates_is_no_loop(tmp_path):
+    """A weld from a joint-less mount body to the world was refused as a closed loop (the test
+    compared positions along the path, not the joints between them)."""
+    pytest.importorskip("mujoco")
+    path = tmp_path / "arm.xml"
+    text = TWO_LINKS.format(eq='<weld body1="mount" body2="world"/>')
+    text = text.replace('<worldbody><body name="l1">',
+                        '<worldbody><body name="mount" pos="0 0 0.1"><body name="l1">')
+    path.write_text(text.replace("</worldbody>", "</body></worldbody>"))
+    assert generator.read(path, tip="l2").n == 2
+    path.write_text(text.replace("</worldbody>", "</body></worldbody>").replace(
+        'body1="mount"', 'body1="l1"'))
+    with pytest.raises(DescriptionError, match=r"equality/weld\[0\]: .* a closed loop"):
+        generator.read(path, tip="l2")
+
+
+def test_urdf_numbers_are_separated_by_xml_white_space_only(tmp_path):
+    """str.split() also split at a no-break space: '0\u00a00\u00a01' read as an axis."""
+    path = tmp_path / "t.urdf"
+    path.write_text(URDF.format(mass=1).replace('<axis xyz="0 0 1"/>', '<axis xyz="0\u00a00\u00a01"/>'))
+    with pytest.raises(DescriptionError, match=r"joint\[j1\]/axis@xyz: expected 3 "):
+        generator.read(path)
+    path.write_text(URDF.format(mass=1).replace('<axis xyz="0 0 1"/>', '<axis xyz=" 0\t0\n 1 "/>'))
+    assert generator.read(path).joints[0].axis == (0.0, 0.0, 1.0)
