@@ -21,21 +21,32 @@ from .description import Chain
 from .errors import DescriptionError
 from .transforms import axis_angle_matrix, steps_matrix
 
-# M + diag(armature) is called singular when its smallest eigenvalue is at most this fraction of
-# its largest: relative, so that a small arm (millimetres, milligrams: every eigenvalue tiny) is
-# judged by its conditioning as a large one is, while a joint that moves nothing (an eigenvalue
-# zero to rounding, about 1e-16 of the largest) is still caught.
+# M + diag(armature) is called singular when a joint's own entry M_jj is at most this fraction
+# of the largest it could be for what the joint moves (zero to rounding: nothing it moves has
+# mass or inertia about its axis), or when M scaled to a unit diagonal has an eigenvalue at most
+# this small (a joint's motion is a combination of the others'). Both are free of units and of
+# the arm's size: a millimetre arm is judged as a metre one, and prismatic rows (kg) beside
+# revolute ones (kg m^2) do not make a well-conditioned arm look singular.
 SINGULAR_TOL = 1e-9
 
 
 def mass_matrix_and_gravity(chain: Chain, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """M(q) (n, n) [kg m^2, kg] with the armature on its diagonal, and G(q) (n,) [N m, N]."""
+    M, G, _ = _mass_terms(chain, q)
+    return M, G
+
+
+def _mass_terms(chain: Chain, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """M(q), G(q) and, per joint, a bound of M_jj from magnitudes alone: its armature plus, over
+    the links it moves, m |c - p_j|^2 + tr(I_c) (revolute; >= m |a x (c - p_j)|^2 + a^T I_c a)
+    or m (prismatic)."""
     n = chain.n
     q = np.asarray(q, dtype=float)
     gravity = np.array(chain.gravity, dtype=float)
     T = np.eye(4)
     axes, points = np.zeros((n, 3)), np.zeros((n, 3))
     M = np.diag([j.armature for j in chain.joints]).astype(float)
+    bound = np.array([j.armature for j in chain.joints], dtype=float)
     G = np.zeros(n)
     with np.errstate(all="ignore"):          # overflow shows up as inf/nan, tested by the caller
         for k, joint in enumerate(chain.joints):
@@ -56,11 +67,14 @@ def mass_matrix_and_gravity(chain: Chain, q: np.ndarray) -> tuple[np.ndarray, np
                 if chain.joints[i].kind == "revolute":
                     Jv[:, i] = np.cross(axes[i], com - points[i])
                     Jw[:, i] = axes[i]
+                    bound[i] += link.mass * float((com - points[i]) @ (com - points[i])) \
+                        + float(np.trace(link.tensor()))
                 else:
                     Jv[:, i] = axes[i]
+                    bound[i] += link.mass
             M += link.mass * Jv.T @ Jv + Jw.T @ (R @ link.tensor() @ R.T) @ Jw
             G -= link.mass * Jv.T @ gravity
-    return M, G
+    return M, G, bound
 
 
 def _joint_field(chain: Chain, k: int) -> str:
@@ -79,19 +93,27 @@ def check_mass_matrix(chain: Chain, samples: int = 3, seed: int = 12345) -> None
     rng = np.random.default_rng(seed)
     for _ in range(samples):
         q = rng.uniform(-np.pi, np.pi, chain.n)
-        M, G = mass_matrix_and_gravity(chain, q)
+        M, G, bound = _mass_terms(chain, q)
         if not (np.all(np.isfinite(M)) and np.all(np.isfinite(G))):
             raise DescriptionError(
                 chain.source, "joints",
                 "the mass matrix or the gravity vector is not finite (a float overflow): the "
                 "magnitudes of the description are too large (see 'Bounds' in robots/README.md)")
-        eig, vec = np.linalg.eigh((M + M.T) / 2)
-        if eig[-1] <= 0.0 or eig[0] <= SINGULAR_TOL * float(eig[-1]):
+        d = np.diag(M).copy()
+        for k in range(chain.n):
+            if not d[k] > SINGULAR_TOL * bound[k]:
+                raise DescriptionError(
+                    chain.source, _joint_field(chain, k),
+                    f"the mass matrix is singular (M_{k}{k} = {d[k]:.3g}): nothing that this joint "
+                    "moves has mass or inertia about its axis; give the links beyond it an "
+                    "inertial, or the joint an armature")
+        scale = 1.0 / np.sqrt(d)
+        eig, vec = np.linalg.eigh((M + M.T) / 2 * np.outer(scale, scale))
+        if eig[0] <= SINGULAR_TOL:
             k = int(np.argmax(np.abs(vec[:, 0])))
             raise DescriptionError(
                 chain.source, _joint_field(chain, k),
-                f"the mass matrix is singular (smallest eigenvalue {eig[0]:.3g}, largest "
-                f"{eig[-1]:.3g}, a ratio below {SINGULAR_TOL:g}): nothing that this joint moves "
-                "has mass or inertia about its axis, or next to the rest of the arm too little "
-                "to matter (M mixes kg and kg m^2 where prismatic and revolute joints meet); give "
-                "the links beyond it an inertial, or the joint an armature")
+                f"the mass matrix is singular (scaled to a unit diagonal, its smallest eigenvalue "
+                f"is {eig[0]:.3g}): this joint's motion is a combination of the other joints' "
+                "(e.g. two joints on one axis with no mass between them); give the links "
+                "between them an inertial, or the joint an armature")

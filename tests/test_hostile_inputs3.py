@@ -317,3 +317,39 @@ def test_urdf_numbers_are_separated_by_xml_white_space_only(tmp_path):
         generator.read(path)
     path.write_text(URDF.format(mass=1).replace('<axis xyz="0 0 1"/>', '<axis xyz=" 0\t0\n 1 "/>'))
     assert generator.read(path).joints[0].axis == (0.0, 0.0, 1.0)
+
+
+def _dh(tmp_path: Path, rows: str) -> Path:
+    path = tmp_path / "arm.yaml"
+    path.write_text(f"name: arm\nconvention: standard\njoints:\n{rows}")
+    return path
+
+
+def test_a_millimetre_gantry_mixing_kg_and_kg_m2_is_accepted(tmp_path):
+    """A prismatic carriage of 11 g and a revolute tool of 5e-13 kg m^2: well conditioned, but
+    M's eigenvalues are 4.5e-11 apart, which a threshold relative to the largest refused."""
+    rows = ("  - {type: prismatic, a: 0, alpha: 0, theta: 0, inertial: {mass: 0.01, com: [0, 0, 0], "
+            "inertia: {ixx: 1.0e-9, iyy: 1.0e-9, izz: 1.0e-9}}}\n"
+            "  - {a: 1.0e-3, alpha: 0, d: 0, inertial: {mass: 1.0e-6, com: [-5.0e-4, 0, 0], "
+            "inertia: {ixx: 1.0e-14, iyy: 1.0e-13, izz: 2.5e-13}}}\n")
+    assert generator.read(_dh(tmp_path, rows)).n == 2
+
+
+def test_a_point_mass_on_the_only_axis_is_singular(tmp_path):
+    """One revolute joint moving a point mass on its axis: M = 0 to rounding. A threshold
+    relative to M's own largest eigenvalue alone accepted it (the ratio is 1)."""
+    rows = ("  - {a: 0, alpha: 0, d: 0, inertial: {mass: 1.0, com: [1.0e-17, 0, 0.3], "
+            "inertia: {ixx: 0, iyy: 0, izz: 0}}}\n")
+    with pytest.raises(DescriptionError, match=r"joints\[0\] \(q1\): the mass matrix is singular "
+                       r"\(M_00 = .*nothing that this joint moves"):
+        generator.read(_dh(tmp_path, rows), inertia_check="semidefinite")
+
+
+def test_two_joints_on_one_axis_with_nothing_between_are_singular(tmp_path):
+    """M = [[a, a], [a, a]]: each diagonal entry is fine, the scaled matrix is singular."""
+    rows = ("  - {a: 0, alpha: 0, d: 0}\n"
+            "  - {a: 0.5, alpha: 0, d: 0, inertial: {mass: 1.0, com: [-0.25, 0, 0], "
+            "inertia: {ixx: 0.01, iyy: 0.02, izz: 0.02}}}\n")
+    with pytest.raises(DescriptionError, match=r"the mass matrix is singular \(scaled to a unit "
+                       r"diagonal.*a combination of the other joints'"):
+        generator.read(_dh(tmp_path, rows))
