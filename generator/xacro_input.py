@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Iterator
 
 from .description import Chain
-from .errors import DescriptionError
+from .errors import ArgumentError, DescriptionError
 from .mjcf import OptionalDependencyError
 from .urdf import UrdfTree, chain_from_urdf, parse_urdf
 
@@ -50,7 +50,7 @@ def parse_package_path(text: str) -> tuple[str, Path]:
     """One ``--package-path NAME=DIR`` option -> (NAME, DIR)."""
     name, sep, folder = text.partition("=")
     if not sep or not name.strip() or not folder.strip():
-        raise DescriptionError(None, "--package-path", f"expected NAME=DIR, got {text!r:.80}")
+        raise ArgumentError(f"--package-path: expected NAME=DIR, got {text!r:.80}")
     return name.strip(), Path(folder.strip())
 
 

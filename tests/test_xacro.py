@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from conftest import DATA
-from generator.errors import DescriptionError, GeneratorError
+from generator.errors import ArgumentError, DescriptionError, GeneratorError
 from generator.urdf import chain_from_urdf, parse_urdf
 
 xacro = pytest.importorskip("xacro")
@@ -89,8 +89,8 @@ def test_bad_files(tmp_path):
 
 def test_package_path_option():
     assert xacro_input.parse_package_path("pkg=/a/b") == ("pkg", __import__("pathlib").Path("/a/b"))
-    with pytest.raises(DescriptionError, match="--package-path: expected NAME=DIR"):
-        xacro_input.parse_package_path("pkg")
+    with pytest.raises(ArgumentError, match="^--package-path: expected NAME=DIR, got 'pkg'$"):
+        xacro_input.parse_package_path("pkg")      # an option, not a description: no file named
 
 
 def test_missing_extra_message(monkeypatch):
