@@ -212,7 +212,7 @@ def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
         say(f"up to date: {target}")
         return BuildResult(chain, target, True, existing)  # type: ignore[arg-type]
     check_toolchain(root)
-    from .emit import check_replaceable
+    from .emit import check_replaceable, only_documents
     check_replaceable(target)         # never a user's own folder of the robot's name
     from .validate import check_mass_matrix
     check_mass_matrix(chain)          # before anything is written
@@ -224,7 +224,10 @@ def generate(robot: str | Path, base: str | None = None, tip: str | None = None,
         check_replaceable(target)
         for path in remove_stale_folders(root, target.name):
             say(f"removed {path.name}, left by an interrupted build")
-        keep = existing is not None and existing.description_hash == key["description_hash"]
+        # the documents survive a rebuild of the same description, and the first build after
+        # `latex` wrote them into the folder (no manifest yet to compare)
+        keep = (existing is not None and existing.description_hash == key["description_hash"]) \
+            or (existing is None and target.is_dir() and only_documents(target))
         _build(chain, target, key, request_of(robot, base, tip, inertia_check, package_paths, xacro),
                keep, say, t0)
         return BuildResult(chain, target, False, manifest_mod.load(target))

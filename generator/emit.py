@@ -19,6 +19,7 @@ Writes, into a temporary folder that is moved into place only when everything su
 
 from __future__ import annotations
 
+import fnmatch
 import functools
 import hashlib
 import json
@@ -496,17 +497,32 @@ class Staging:
 BUILD_MANIFEST_KEYS = ("format_version", "robot", "description_hash", "artifacts")
 
 
+def only_documents(target: Path) -> bool:
+    """Whether the folder ``target`` holds nothing but the LaTeX documents (KEPT_ACROSS_REBUILDS)
+    that ``cli.py latex`` writes before the robot is first built, or their temporary files."""
+    try:
+        names = [p.name for p in target.iterdir()]
+    except OSError:
+        return False
+    return bool(names) and all(
+        any(fnmatch.fnmatchcase(name, keep) or fnmatch.fnmatchcase(name, "." + keep)
+            for keep in KEPT_ACROSS_REBUILDS) for name in names)
+
+
 def check_replaceable(target: Path) -> None:
     """BuildError unless ``target`` is absent or a build folder (a folder, not a link, whose
     manifest.json is a JSON object with the keys of a build's manifest, of any format version):
     a build replaces only an earlier build, never a user's own folder or file that happens to
-    have the robot's name."""
+    have the robot's name. A folder holding only the LaTeX documents (only_documents) is one
+    that `cli.py latex` made for this robot before its first build."""
     if not os.path.lexists(target):
         return
     fix = "remove it or write the build elsewhere (--out, or ROBOTGEN_GENERATED_DIR)"
     if target.is_symlink() or not target.is_dir():
         what = "a symbolic link" if target.is_symlink() else "a file"
         raise BuildError(f"{target}: exists and is {what}, not a build folder; {fix}")
+    if only_documents(target):       # `latex` ran before the first build: they are kept
+        return
     path = target / manifest_mod.FILE_NAME
     try:
         with open(path, "rb") as fh:

@@ -353,3 +353,24 @@ def test_two_joints_on_one_axis_with_nothing_between_are_singular(tmp_path):
     with pytest.raises(DescriptionError, match=r"the mass matrix is singular \(scaled to a unit "
                        r"diagonal.*a combination of the other joints'"):
         generator.read(_dh(tmp_path, rows))
+
+
+def test_the_first_build_after_latex_keeps_its_documents(tmp_path):
+    """`make demo` writes planar2's derivation (cli.py latex) before planar2 is built: the folder
+    then holds only derivation.tex/.pdf, which the build must neither refuse as a user's folder
+    nor delete (both happened: the refusal after the fix above, the deletion before it)."""
+    from generator.emit import check_replaceable, only_documents
+    out = tmp_path / "out"
+    (out / "planar2").mkdir(parents=True)
+    (out / "planar2" / "derivation.tex").write_text("% the derivation\n")
+    (out / "planar2" / ".derivation.tex.abc123").write_text("")    # a write under way
+    assert only_documents(out / "planar2")
+    check_replaceable(out / "planar2")
+    (out / "planar2" / ".derivation.tex.abc123").unlink()
+    generator.generate("planar2", out=out)
+    assert (out / "planar2" / "derivation.tex").read_text() == "% the derivation\n"
+    assert (out / "planar2" / "manifest.json").is_file()
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "derivation.tex").write_text("x")
+    (tmp_path / "mine" / "notes.txt").write_text("x")
+    assert not only_documents(tmp_path / "mine")
