@@ -5,7 +5,8 @@
 For k = 1 .. the number of output columns, the emitted C of FUNCTION (default C) of both
 robots (names in robots/ or description paths, with as many joints) is
 written again without the stores of columns k and later, so that the compiler drops the work
-only they need, compiled with the builds' flags, and the two are timed natively against each
+only they need, compiled with the builds' flags (those of the whole function: its large-function
+flags at every k), and the two are timed natively against each
 other, sample by sample in one process (bench/harness.c --against, median of three runs).
 Prints per k the size of each compiled function, the two times and their ratio: a ratio that
 grows with the code, where the operation counts grow alike, points at the processor's front end
@@ -56,7 +57,9 @@ def build(model, function: str, keep: int, folder: Path) -> Path:
     copy = folder / f"{model.name}_{function}.c"
     copy.write_text(truncated(src, keep))
     lib = folder / f"lib{model.name}.so"
-    subprocess.run([toolchain.compiler(), *toolchain.cflags(), "-w", "-fPIC", "-shared",
+    large = model.manifest.functions[function].operations >= toolchain.LARGE_FUNCTION_OPERATIONS
+    subprocess.run([toolchain.compiler(), *toolchain.cflags(),
+                    *(toolchain.large_function_flags() if large else []), "-w", "-fPIC", "-shared",
                     f"-I{model.folder}", "-o", str(lib), str(copy), "-lm"], check=True)
     return lib
 

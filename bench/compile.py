@@ -58,14 +58,22 @@ def units(folder: Path, robot: str) -> list[str]:
                     if (folder / f"{s}.c").exists()]
 
 
-def compile_units(folder: Path, robot: str, flags: list[str], out: Path, repeats: int
-                  ) -> dict[str, float]:
-    """{unit: least CPU seconds of its compile with ``flags``}; the objects are left in ``out``."""
+def large_units(model: Any) -> set[str]:
+    """The build's function units that it compiles with toolchain.large_function_flags()."""
+    return {f"{model.name}_{name}" for name, entry in model.manifest.functions.items()
+            if entry.operations >= toolchain.LARGE_FUNCTION_OPERATIONS}
+
+
+def compile_units(folder: Path, robot: str, flags: list[str], out: Path, repeats: int,
+                  large: set[str] | None = None) -> dict[str, float]:
+    """{unit: least CPU seconds of its compile with ``flags``}; the objects are left in ``out``.
+    ``large``: units that get toolchain.large_function_flags() too (the build's set)."""
     includes = [f"-I{folder}"] + [f"-I{d}" for d in toolchain.python_headers()[0]]
+    extra = toolchain.large_function_flags()
     times = {}
     for unit in units(folder, robot):
-        cmd = [toolchain.compiler(), *flags, "-fPIC", *includes, "-c", "-o",
-               str(out / f"{unit}.o"), str(folder / f"{unit}.c")]
+        cmd = [toolchain.compiler(), *flags, *(extra if unit in (large or ()) else []), "-fPIC",
+               *includes, "-c", "-o", str(out / f"{unit}.o"), str(folder / f"{unit}.c")]
         times[unit] = min(cpu_time(cmd) for _ in range(repeats))
     return times
 
@@ -93,7 +101,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     ours = toolchain.cflags()
     sets = [ours] + [s.split() for s in (args.flags or DEFAULT_FLAGS)]
-    labels = ["build: " + " ".join(ours)] + [" ".join(s) for s in sets[1:]]
+    big = " ".join(toolchain.large_function_flags())
+    labels = ["build: " + " ".join(ours) + (f" (and {big} for the functions of at least "
+                                            f"{toolchain.LARGE_FUNCTION_OPERATIONS} operations)"
+                                            if big else "")] + [" ".join(s) for s in sets[1:]]
     info = run.machine()
     print(f"machine: {info['cpu']}, {info['cores']} cores, load average "
           f"{os.getloadavg()[0]:.2f}; {info['cc']}")
@@ -119,7 +130,8 @@ def report(model: Any, sets: list[list[str]], args: argparse.Namespace) -> None:
         for k, flags in enumerate(sets):
             out = Path(tmp) / f"set{k}"
             out.mkdir()
-            results.append(compile_units(folder, name, flags, out, args.repeats))
+            results.append(compile_units(folder, name, flags, out, args.repeats,
+                                         large_units(model) if k == 0 else None))
             libs.append(library(name, out, flags, f"set{k}"))
         names = [d.name for d in FUNCTIONS if f"{name}_{d.name}" in results[0]]
         print(f"\n{name}: compile CPU time of each translation unit [s], least of "

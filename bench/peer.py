@@ -106,16 +106,29 @@ def peer_deviation(functions: dict[str, Any], oracle: Any, states: list[tuple[np
     return worst
 
 
-def peer_library(functions: dict[str, Any], folder: Path, cc: str, flags: list[str]) -> Path:
-    """One shared library libpeer.so with entry points peer_<quantity> (CasADi's C)."""
+def peer_library(functions: dict[str, Any], folder: Path, cc: str, flags: list[str],
+                 large_flags: list[str] | None = None, large_operations: int = 0,
+                 count: Callable[[Any], int] | None = None) -> Path:
+    """One shared library libpeer.so with entry points peer_<quantity> (CasADi's C), one
+    translation unit per function as in our builds; the functions of at least
+    ``large_operations`` operations (by ``count``) compiled with ``large_flags`` too, the rule
+    our builds follow (toolchain.large_function_flags), so that both sides get the same flags."""
     import casadi as ca
     folder.mkdir(parents=True, exist_ok=True)
-    gen = ca.CodeGenerator("peer.c", {"with_header": False})
-    for f in functions.values():
+    objects = []
+    for name, f in functions.items():
+        stem = f"peer_{name}"
+        gen = ca.CodeGenerator(f"{stem}.c", {"with_header": False})
         gen.add(f)
-    gen.generate(str(folder) + os.sep)
+        gen.generate(str(folder) + os.sep)
+        large = bool(large_flags) and count is not None and count(f) >= large_operations
+        obj = folder / f"{stem}.o"
+        subprocess.run([cc, *flags, *(large_flags if large else []), "-fPIC", "-c",
+                        str(folder / f"{stem}.c"), "-o", str(obj)],
+                       check=True, capture_output=True, text=True)
+        objects.append(str(obj))
     lib = folder / "libpeer.so"
-    subprocess.run([cc, *flags, "-shared", "-fPIC", str(folder / "peer.c"), "-o", str(lib), "-lm"],
+    subprocess.run([cc, *flags, "-shared", *objects, "-o", str(lib), "-lm"],
                    check=True, capture_output=True, text=True)
     return lib
 

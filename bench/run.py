@@ -411,7 +411,9 @@ def peer_native(oracle: Any, states: list, exe: Path, rounds: int, repeats: int,
     ours_lib = (model.folder / f"lib{model.name}.so").resolve()
     theirs, own = [], []
     with tempfile.TemporaryDirectory() as tmp:
-        lib = peer.peer_library(functions, Path(tmp), compiler(), cflags())
+        from generator.toolchain import LARGE_FUNCTION_OPERATIONS, large_function_flags
+        lib = peer.peer_library(functions, Path(tmp), compiler(), cflags(), large_function_flags(),
+                                LARGE_FUNCTION_OPERATIONS, count_operations)
         for _ in range(rounds):
             text = run([str(our_harness()), "--against", str(lib), "peer", str(ours_lib), model.name,
                         str(repeats), *peer.QUANTITIES])

@@ -286,7 +286,7 @@ def _build_paused(chain: Chain, target: Path, key: dict[str, Any], request: dict
         joint = forked.start(_joint_half, kin, staging.folder, robot, banner, fork, fork=fork)
         try:
             if not fork:          # derived already, here: compile it while the rest derives
-                staging.compile_functions(robot, list(joint.result()["specs"]))
+                staging.compile_functions(robot, joint.result()["specs"])
             t = time.perf_counter()
             dyn = dynamics(kin, part="world")
             timings["dynamics"] = time.perf_counter() - t
@@ -301,14 +301,14 @@ def _build_paused(chain: Chain, target: Path, key: dict[str, Any], request: dict
                 f"compiling next, " + ("while a second process derives M, G and the inverse "
                                       "and forward dynamics" if fork else "with those of M, G "
                                       "and the inverse and forward dynamics, derived first"))
-            staging.compile_functions(robot, list(specs))
+            staging.compile_functions(robot, specs)
         except BaseException:
             joint.cancel()
             raise
         half = joint.result()
         specs.update(half["specs"])
         if fork:
-            staging.compile_functions(robot, list(half["specs"]))
+            staging.compile_functions(robot, half["specs"])
         for k, v in half["timings"].items():
             timings[k] = v
         size = len(dyn.program) + half["size"]

@@ -246,27 +246,37 @@ def write_c(robot: str, specs: dict[str, FunctionSpec], folder: Path, banner: st
 
 
 def _compile_command(robot: str, folder: Path, unit: str,
-                     python_includes: list[str] | None = None) -> list[str]:
-    """The compiler command of one translation unit <unit>.c -> <unit>.o in ``folder``."""
-    extra = []
+                     python_includes: list[str] | None = None, large: bool = False) -> list[str]:
+    """The compiler command of one translation unit <unit>.c -> <unit>.o in ``folder``;
+    ``large``: a function of toolchain.LARGE_FUNCTION_OPERATIONS operations or more."""
+    extra = toolchain.large_function_flags() if large else []
     if unit in (f"{robot}_pyext", PYEXT_UNIT):
         # -DNDEBUG as CPython builds its own extensions: the asserts in its inline functions
         # and macros are off, so they neither run on every call nor write the source path of
         # the (temporary) build folder into the extension, which would differ between builds
-        extra = ["-pthread", "-fvisibility=hidden", "-DNDEBUG", "-Wall", f"-I{folder}"]
+        extra += ["-pthread", "-fvisibility=hidden", "-DNDEBUG", "-Wall", f"-I{folder}"]
     if unit == PYEXT_UNIT:
         extra += [f"-I{d}" for d in python_includes or []]
     return [toolchain.compiler(), *toolchain.cflags(), "-fPIC", *extra, "-c",
             "-o", str(folder / f"{unit}.o"), str(folder / f"{unit}.c")]
 
 
+def large_units(robot: str, specs: dict[str, FunctionSpec]) -> set[str]:
+    """The translation units of the functions of ``specs`` that get the large-function flags."""
+    return {f"{robot}_{name}" for name, spec in specs.items()
+            if spec.operations >= toolchain.LARGE_FUNCTION_OPERATIONS}
+
+
 def start_compiles(robot: str, folder: Path, units: list[str],
                    python_includes: list[str] | None = None,
-                   tokens: toolchain.Tokens | None = None) -> toolchain.Batch:
-    """Compile the translation units <unit>.c of ``folder`` in the background (Batch.wait).
+                   tokens: toolchain.Tokens | None = None,
+                   large: set[str] | frozenset[str] = frozenset()) -> toolchain.Batch:
+    """Compile the translation units <unit>.c of ``folder`` in the background (Batch.wait);
+    the units in ``large`` with toolchain.large_function_flags() too.
 
     The longest first, by file size, so that the last compiler to finish started early."""
-    commands = [_compile_command(robot, folder, unit, python_includes) for unit in units]
+    commands = [_compile_command(robot, folder, unit, python_includes, unit in large)
+                for unit in units]
     commands.sort(key=lambda cmd: -os.path.getsize(cmd[-1]))
     return toolchain.start_all(commands, robot, tokens)
 
@@ -370,6 +380,7 @@ class Staging:
         self._compiling: set[str] = set()
         self._compile_start: float | None = None
         self._extension: tuple[list[str], str | None] | None = None   # start_extension's
+        self._large: set[str] = set()       # units compiled with the large-function flags
 
     def start_extension(self) -> None:
         """Copy the Python extension's robot-independent files in and start compiling its
@@ -394,9 +405,10 @@ class Staging:
     def write_functions(self, robot: str, specs: dict[str, FunctionSpec], banner: str) -> None:
         write_functions(robot, specs, self.folder, banner)
 
-    def compile_functions(self, robot: str, names: list[str]) -> None:
-        """Start compiling the functions ``names`` (their files written) in the background."""
-        units = [f"{robot}_{name}" for name in names if f"{robot}_{name}" not in self._compiling]
+    def compile_functions(self, robot: str, specs: dict[str, FunctionSpec]) -> None:
+        """Start compiling the functions of ``specs`` (their files written) in the background."""
+        self._large |= large_units(robot, specs)
+        units = [f"{robot}_{name}" for name in specs if f"{robot}_{name}" not in self._compiling]
         self._start(robot, units)
 
     def _start(self, robot: str, units: list[str], includes: list[str] | None = None,
@@ -409,7 +421,8 @@ class Staging:
         if timed and self._compile_start is None:
             self._compile_start = time.perf_counter()
         self._compiling.update(units)
-        self._batches.append(start_compiles(robot, self.folder, units, includes, self._tokens))
+        self._batches.append(start_compiles(robot, self.folder, units, includes, self._tokens,
+                                            self._large))
 
     def abort(self) -> None:
         for batch in self._batches:
@@ -463,6 +476,7 @@ class Staging:
             robot, chain.n, table, chain.joint_names, dict(chain.info), banner))
         files.append(f"{robot}_api.h")
         units = [f"{robot}_{name}" for name in names]
+        self._large |= large_units(robot, specs)
         self._start(robot, [u for u in units if u not in self._compiling]
                     + [f"{robot}_wrap"] + ([f"{robot}_pyext"] if extension else []))
         ctx = render.context(chain, specs, command, robot, key["description_hash"], module, tag,

@@ -82,6 +82,34 @@ def cflags() -> list[str]:
 
 
 SAFE_FLAGS = ("-fno-math-errno", "-fno-semantic-interposition")
+
+# Functions of at least this many operations (casadi_functions.count_operations) are compiled
+# with large_function_flags() besides cflags().
+LARGE_FUNCTION_OPERATIONS = 1000
+
+
+def large_function_flags() -> list[str]:
+    """Extra flags for the functions of LARGE_FUNCTION_OPERATIONS operations or more (none
+    when $ROBOTGEN_CFLAGS is set, which then is every flag; none where the compiler does not
+    take them).
+
+    -mforce-drap (gcc, x86): such a function spills hundreds of values into a stack frame that
+    is realigned for 32-byte vectors, and gcc addresses that frame either off the realigned
+    %rbp (when it keeps a pointer to the incoming arguments, "DRAP") or off %rsp, whose every
+    address needs one byte more (a SIB byte). Which one it picks varies from robot to robot:
+    sawyer's C got %rbp, panda's and xarm7's %rsp (2,100-2,400 spill addresses, 7 % of the
+    code). Forced, the encoding is the short one everywhere; results are unchanged (the
+    arithmetic is the same). Paired native times, AMD EPYC (Zen 3), the build with the flag
+    on every function against without (`python bench/compile.py ROBOT --flags "..."`): C 0.72-0.73
+    and the fused call 0.72-0.81 on panda, xarm7 and ur5, forward dynamics 0.86-1.00, sawyer's
+    and baxter_left's 0.98-1.02 (they had it); the small functions 0.99-1.17 (a longer prologue),
+    hence only for the large ones."""
+    if os.environ.get("ROBOTGEN_CFLAGS") is not None:
+        return []
+    return list(_accepted(compiler_name(), LARGE_FUNCTION_FLAGS))
+
+
+LARGE_FUNCTION_FLAGS = ("-mforce-drap",)
 STRAIGHT_LINE_FLAGS = ("-fno-tree-pre", "-fno-code-hoisting")
 
 
@@ -188,8 +216,12 @@ def tool_versions() -> dict[str, str]:
 
 
 def toolchain_record() -> dict[str, str]:
-    """What the manifest records of the compiler actually used."""
-    return {"cc_version": compiler_version(), "cflags": " ".join(cflags())}
+    """What the manifest records of the compiler actually used: its version, the flags of
+    every unit, and the flags added for the functions of at least
+    LARGE_FUNCTION_OPERATIONS operations (the manifest records each function's operations)."""
+    return {"cc_version": compiler_version(), "cflags": " ".join(cflags()),
+            "large_function_flags": " ".join(large_function_flags()),
+            "large_function_operations": str(LARGE_FUNCTION_OPERATIONS)}
 
 
 def jobs() -> int:

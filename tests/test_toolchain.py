@@ -140,3 +140,61 @@ def test_pass_flags_are_dropped_for_a_compiler_that_refuses_them(tmp_path: Path,
     monkeypatch.setenv("CC", gcc)
     assert toolchain.cflags()[-4:] == ["-fno-tree-pre", "-fno-code-hoisting", "-fno-math-errno",
                                        "-fno-semantic-interposition"]
+
+
+def test_large_function_flags_only_for_the_large_functions(tmp_path: Path, monkeypatch):
+    """-mforce-drap (gcc, x86) for functions of LARGE_FUNCTION_OPERATIONS operations or more:
+    their compile commands carry it, the others' do not; a compiler that refuses it, or
+    $ROBOTGEN_CFLAGS (then every flag), leaves it out."""
+    import shutil
+    from types import SimpleNamespace
+    from generator import emit
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.skip("no gcc")
+    monkeypatch.delenv("ROBOTGEN_CFLAGS", raising=False)
+    monkeypatch.setenv("CC", gcc)
+    flags = toolchain.large_function_flags()
+    if not flags:
+        pytest.skip("this gcc does not take -mforce-drap (not x86)")
+    assert flags == ["-mforce-drap"]
+    specs = {"C": SimpleNamespace(operations=toolchain.LARGE_FUNCTION_OPERATIONS),
+             "M": SimpleNamespace(operations=toolchain.LARGE_FUNCTION_OPERATIONS - 1)}
+    large = emit.large_units("arm", specs)
+    assert large == {"arm_C"}
+    assert "-mforce-drap" in emit._compile_command("arm", tmp_path, "arm_C", None, "arm_C" in large)
+    assert "-mforce-drap" not in emit._compile_command("arm", tmp_path, "arm_M", None, "arm_M" in large)
+    record = toolchain.toolchain_record()
+    assert record["large_function_flags"] == "-mforce-drap"
+    monkeypatch.setenv("ROBOTGEN_CFLAGS", "-O2")
+    assert toolchain.large_function_flags() == []
+    fake = tmp_path / "cc"
+    fake.write_text("#!/bin/sh\nfor a in \"$@\"; do [ \"$a\" = -mforce-drap ] && exit 1; "
+                    f"done\nexec {gcc} \"$@\"\n")
+    fake.chmod(0o755)
+    monkeypatch.delenv("ROBOTGEN_CFLAGS")
+    monkeypatch.setenv("CC", str(fake))
+    assert toolchain.large_function_flags() == []
+
+
+def test_a_build_compiles_its_large_functions_with_the_flag(models):
+    """The build's manifest records the flag; the functions it applied to are those with that
+    many operations, and the library holds what they compile to (the frame addressed off %rbp:
+    no (%rsp) spill addresses in C's code, which panda's C had before)."""
+    import subprocess
+    panda = models("panda")
+    record = panda.manifest.toolchain
+    if not toolchain.large_function_flags():
+        pytest.skip("no large-function flags with this compiler")
+    assert record["large_function_flags"] == " ".join(toolchain.large_function_flags())
+    big = {n for n, e in panda.manifest.functions.items()
+           if e.operations >= int(record["large_function_operations"])}
+    assert {"C", "all"} <= big and "M" not in big
+    objdump = __import__("shutil").which("objdump")
+    if objdump is None:
+        pytest.skip("no objdump")
+    text = subprocess.run([objdump, "-d", "--no-show-raw-insn", str(panda.folder / "libpanda.so")],
+                          capture_output=True, text=True, check=True).stdout
+    main = "<panda_C_f0.isra.0>:" if "<panda_C_f0.isra.0>:" in text else "<panda_C_f0>:"
+    body = text.split(main)[1].split("\n\n")[0] if main in text else ""
+    assert body and body.count("(%rsp)") < 10 and body.count("(%rbp)") > 1000
