@@ -99,11 +99,13 @@ def large_function_flags() -> list[str]:
     address needs one byte more (a SIB byte). Which one it picks varies from robot to robot:
     sawyer's C got %rbp, panda's and xarm7's %rsp (2,100-2,400 spill addresses, 7 % of the
     code). Forced, the encoding is the short one everywhere; results are unchanged (the
-    arithmetic is the same). Paired native times, AMD EPYC (Zen 3), the build with the flag
-    on every function against without (`python bench/compile.py ROBOT --flags "..."`): C 0.72-0.73
-    and the fused call 0.72-0.81 on panda, xarm7 and ur5, forward dynamics 0.86-1.00, sawyer's
-    and baxter_left's 0.98-1.02 (they had it); the small functions 0.99-1.17 (a longer prologue),
-    hence only for the large ones."""
+    arithmetic is the same). AMD EPYC (Zen 3), paired native times, `python bench/compile.py
+    panda XARM7.yaml ur5 --flags "<the default flags>"` (without the flag, against the build):
+    C 1.32 and 1.36x on panda and xarm7 (ur5's 1.00), the fused call 1.35-1.37x, the rest
+    0.97-1.04x; `bench/columns.py XARM7.yaml sawyer`, whose ratio grew from 0.91 to 1.40 with
+    the code, is now 0.92-1.00 at every k. With the flag on every function instead
+    (`--flags "<the default flags> -mforce-drap"`) the small ones take 0.99-1.06x as long as
+    without it (a longer prologue): hence only the large ones."""
     if os.environ.get("ROBOTGEN_CFLAGS") is not None:
         return []
     return list(_accepted(compiler_name(), LARGE_FUNCTION_FLAGS))
