@@ -294,3 +294,20 @@ def test_export_readme_escapes_names_for_markdown(planar2):
     readme = render_export(manifest, Path(planar2.folder))["README.md"].decode("ascii")
     assert r"a\<b\>\&c" in readme and r"x\_1\*\[y\]\(z\)\`" in readme
     assert "<b>" not in readme and "[y](z)" not in readme
+
+
+def test_export_compiles_its_large_functions_as_the_builds_do(models):
+    """The CMake project gives -mforce-drap (gcc, x86) to the functions of
+    toolchain.LARGE_FUNCTION_OPERATIONS operations or more, and only to them."""
+    import json
+    import re
+    from generator.export import render_export
+    from generator.toolchain import LARGE_FUNCTION_OPERATIONS
+    panda = models("panda")
+    manifest = json.loads((Path(panda.folder) / "manifest.json").read_text())
+    text = render_export(manifest, Path(panda.folder))["CMakeLists.txt"].decode("ascii")
+    listed = set(re.search(r"set_source_files_properties\(([^)]*?)\s+PROPERTIES COMPILE_OPTIONS "
+                           r"-mforce-drap\)", text, re.S).group(1).split())
+    big = {f"src/panda_{n}.c" for n, f in manifest["functions"].items()
+           if f["operations"] >= LARGE_FUNCTION_OPERATIONS}
+    assert listed == big and "src/panda_C.c" in listed and "src/panda_M.c" not in listed

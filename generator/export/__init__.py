@@ -120,6 +120,11 @@ def render_export(manifest: Mapping[str, Any], build: Path,
         files[f"src/{name}"] = (build / name).read_bytes()
     ctx["c_sources"] = [name for name in c_files
                         if name.endswith(".c") and name != f"{robot}_wrap.c"]
+    from ..toolchain import LARGE_FUNCTION_OPERATIONS
+    ctx["large_operations"] = LARGE_FUNCTION_OPERATIONS
+    ctx["large_sources"] = [f"{robot}_{name}.c" for name, f in functions.items()
+                            if int(f.get("operations", 0)) >= LARGE_FUNCTION_OPERATIONS
+                            and f"{robot}_{name}.c" in ctx["c_sources"]]
     text = {
         f"include/{robot}_dynamics.h": render_header(
             robot, n, functions, manifest["joint_names"], manifest.get("info"), banner,
