@@ -121,7 +121,8 @@ def peer_library(functions: dict[str, Any], folder: Path, cc: str, flags: list[s
         gen = ca.CodeGenerator(f"{stem}.c", {"with_header": False})
         gen.add(f)
         gen.generate(str(folder) + os.sep)
-        large = bool(large_flags) and count is not None and count(f) >= large_operations
+        counted = f.expand() if f.is_a("MXFunction") else f       # as FunctionSpec.operations
+        large = bool(large_flags) and count is not None and count(counted) >= large_operations
         obj = folder / f"{stem}.o"
         subprocess.run([cc, *flags, *(large_flags if large else []), "-fPIC", "-c",
                         str(folder / f"{stem}.c"), "-o", str(obj)],
