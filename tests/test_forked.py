@@ -95,15 +95,18 @@ def _build_files(folder: Path) -> dict[str, str]:
 
 
 @needs_fork
-def test_a_forked_build_is_the_same_build_as_one_in_one_process(tmp_path: Path, monkeypatch):
-    """Both halves name their quantities alike however they run, so the files are the same."""
+@pytest.mark.parametrize("robot", ["puma560", "panda"])
+def test_a_forked_build_is_the_same_build_as_one_in_one_process(tmp_path: Path, monkeypatch, robot):
+    """Both halves name their quantities alike however they run, so the files are the same.
+    panda: the child's half has a function of toolchain.LARGE_FUNCTION_OPERATIONS operations
+    or more (the forward dynamics), compiled with the large-function flags either way."""
     said: list[str] = []
-    forked_build = generate("puma560", out=tmp_path / "forked", force=True,
+    forked_build = generate(robot, out=tmp_path / "forked", force=True,
                                       progress=said.append)
     assert any("while a second process derives" in line for line in said)
     monkeypatch.setenv("ROBOTGEN_FORK", "0")
     said.clear()
-    single = generate("puma560", out=tmp_path / "single", force=True,
+    single = generate(robot, out=tmp_path / "single", force=True,
                                 progress=said.append)
     assert any("derived first" in line for line in said)
     a, b = _build_files(forked_build.folder), _build_files(single.folder)
