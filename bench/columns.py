@@ -30,7 +30,7 @@ sys.path.insert(0, str(ROOT / "bench"))
 import generator  # noqa: E402
 import run  # noqa: E402  (bench/run.py: the harness and its parser)
 from emitted import paired  # noqa: E402
-from generator import toolchain  # noqa: E402
+from generator import emit, toolchain  # noqa: E402
 
 STORE = re.compile(r"^\s*if \(res\[0\]!=0\) res\[0\]\[(\d+)\]=a\d+;$")
 
@@ -57,7 +57,7 @@ def build(model, function: str, keep: int, folder: Path) -> Path:
     copy = folder / f"{model.name}_{function}.c"
     copy.write_text(truncated(src, keep))
     lib = folder / f"lib{model.name}.so"
-    large = model.manifest.functions[function].operations >= toolchain.LARGE_FUNCTION_OPERATIONS
+    large = f"{model.name}_{function}" in emit.large_units(model.name, model.manifest.functions)
     subprocess.run([toolchain.compiler(), *toolchain.cflags(),
                     *(toolchain.large_function_flags() if large else []), "-w", "-fPIC", "-shared",
                     f"-I{model.folder}", "-o", str(lib), str(copy), "-lm"], check=True)

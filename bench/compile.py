@@ -35,7 +35,7 @@ import generator  # noqa: E402
 import run  # noqa: E402  (bench/run.py: the harness and its parser)
 import scaling  # noqa: E402
 from emitted import paired  # noqa: E402
-from generator import toolchain  # noqa: E402
+from generator import emit, toolchain  # noqa: E402
 from generator.functions import FUNCTIONS  # noqa: E402
 
 DEFAULT_FLAGS = ["-O1 -march=native -fno-math-errno -fno-semantic-interposition"]
@@ -56,12 +56,6 @@ def units(folder: Path, robot: str) -> list[str]:
     stems = [f"{robot}_{d.name}" for d in FUNCTIONS if (folder / f"{robot}_{d.name}.c").exists()]
     return stems + [s for s in (f"{robot}_wrap", f"{robot}_pyext", "robotgen-pyext")
                     if (folder / f"{s}.c").exists()]
-
-
-def large_units(model: Any) -> set[str]:
-    """The build's function units that it compiles with toolchain.large_function_flags()."""
-    return {f"{model.name}_{name}" for name, entry in model.manifest.functions.items()
-            if entry.operations >= toolchain.LARGE_FUNCTION_OPERATIONS}
 
 
 def compile_units(folder: Path, robot: str, flags: list[str], out: Path, repeats: int,
@@ -131,7 +125,8 @@ def report(model: Any, sets: list[list[str]], args: argparse.Namespace) -> None:
             out = Path(tmp) / f"set{k}"
             out.mkdir()
             results.append(compile_units(folder, name, flags, out, args.repeats,
-                                         large_units(model) if k == 0 else None))
+                                         emit.large_units(name, model.manifest.functions)
+                                         if k == 0 else None))
             libs.append(library(name, out, flags, f"set{k}"))
         names = [d.name for d in FUNCTIONS if f"{name}_{d.name}" in results[0]]
         print(f"\n{name}: compile CPU time of each translation unit [s], least of "

@@ -8,6 +8,7 @@ anything else is a bug and fails loudly.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Callable, Iterable
 
@@ -39,9 +40,10 @@ class FunctionSpec:
     doc: str
     vector: tuple[bool, ...] = ()                  # per output: a vector, returned as (rows,)
 
-    @property
+    @functools.cached_property
     def operations(self) -> int:
-        """Arithmetic operations of one call (a graph of calls counted with its callees inlined)."""
+        """Arithmetic operations of one call (a graph of calls counted with its callees inlined);
+        counted once per spec (the build asks for it when it emits, compiles and records)."""
         return count_operations(self.scalar_function)
 
     @property

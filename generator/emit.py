@@ -261,8 +261,9 @@ def _compile_command(robot: str, folder: Path, unit: str,
             "-o", str(folder / f"{unit}.o"), str(folder / f"{unit}.c")]
 
 
-def large_units(robot: str, specs: dict[str, FunctionSpec]) -> set[str]:
-    """The translation units of the functions of ``specs`` that get the large-function flags."""
+def large_units(robot: str, specs: dict[str, FunctionSpec] | dict[str, FunctionEntry]) -> set[str]:
+    """The translation units of the functions of ``specs`` (FunctionSpecs, or a manifest's
+    FunctionEntries) that get the large-function flags."""
     return {f"{robot}_{name}" for name, spec in specs.items()
             if spec.operations >= toolchain.LARGE_FUNCTION_OPERATIONS}
 

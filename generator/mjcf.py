@@ -348,20 +348,23 @@ def _check_finite(model, src: Path, bodies: list[str]) -> None:
                                    "expected a finite number")
 
 
-def _stage(model, body: int, path: list[int]) -> int:
-    """How many chain joints lie between the base and ``body`` as the chain sees it: the count
-    at ``body``'s nearest ancestor on the path (a body hanging off the chain is rigid with it;
-    one above the base, or the base, 0). Two bodies are moved apart by the chain's joints
-    exactly when their stages differ."""
+def _stages(model, path: list[int]):
+    """stage(body): how many chain joints lie between the base and ``body`` as the chain sees
+    it, the count at ``body``'s nearest ancestor on the path (a body hanging off the chain is
+    rigid with it; one above the base, or the base, 0). Two bodies are moved apart by the
+    chain's joints exactly when their stages differ."""
     counts, total = {path[0]: 0}, 0
     for b in path[1:]:
         total += int(model.body_jntnum[b])
         counts[b] = total
-    while body not in counts:
-        if body <= 0:
-            return 0
-        body = int(model.body_parentid[body])
-    return counts[body]
+
+    def stage(body: int) -> int:
+        while body not in counts:
+            if body <= 0:
+                return 0
+            body = int(model.body_parentid[body])
+        return counts[body]
+    return stage
 
 
 def _tendon_bodies_and_joints(model, t: int) -> tuple[list[int], list[int]]:
@@ -380,11 +383,11 @@ def _tendon_bodies_and_joints(model, t: int) -> tuple[list[int], list[int]]:
     return bodies, joints
 
 
-def _constraints(model, src: Path, path: list[int], joints: list[Joint]) -> list[str]:
+def _constraints(model, src: Path, path: list[int], joints: list[Joint]) -> int:
     """DescriptionError for an active equality constraint that closes a loop or couples joints
     of the chain (the chain's dynamics would silently be those of another mechanism); else the
-    labels of the active constraints that touch nothing the chain moves (a gripper's coupled
-    fingers below the tip, frozen at qpos0), which are ignored.
+    number of active constraints, all of which touch nothing the chain moves (a gripper's
+    coupled fingers below the tip, frozen at qpos0) and are ignored.
 
     joint: refused when it names a chain joint; connect and weld: when the chain's joints move
     its two bodies apart; tendon: when a tendon it names passes over a chain joint or over
@@ -395,7 +398,7 @@ def _constraints(model, src: Path, path: list[int], joints: list[Joint]) -> list
     jnames, bodies = joint_names(model), body_names(model)
     fix = ("; a serial chain cannot describe it (deactivate it with active=\"false\" or choose "
            "another chain with --base/--tip)")
-    ignored = []
+    stage, ignored = _stages(model, path), 0
     for i in range(model.neq):
         if not bool(model.eq_active0[i]):
             continue
@@ -409,7 +412,7 @@ def _constraints(model, src: Path, path: list[int], joints: list[Joint]) -> list
         elif kind in (int(eq.mjEQ_CONNECT), int(eq.mjEQ_WELD)):
             if int(model.eq_objtype[i]) == int(mujoco.mjtObj.mjOBJ_SITE):
                 a, b = int(model.site_bodyid[a]), int(model.site_bodyid[b])
-            if _stage(model, a, path) != _stage(model, b, path):
+            if stage(a) != stage(b):
                 tag = "connect" if kind == int(eq.mjEQ_CONNECT) else "weld"
                 raise DescriptionError(src, f"equality/{tag}[{label}]", f"joins bodies {bodies[a]!r} "
                                        f"and {bodies[b]!r}, which the chain's joints move apart: a "
@@ -420,7 +423,7 @@ def _constraints(model, src: Path, path: list[int], joints: list[Joint]) -> list
                     continue
                 on, over = _tendon_bodies_and_joints(model, t)
                 named = chain_joints & {jnames[j] for j in over}
-                if named or len({_stage(model, x, path) for x in on}) > 1:
+                if named or len({stage(x) for x in on}) > 1:
                     what = (f"joint(s) {', '.join(sorted(named))}" if named
                             else "bodies that the chain's joints move apart")
                     raise DescriptionError(src, f"equality/tendon[{label}]", "couples the chain "
@@ -431,7 +434,7 @@ def _constraints(model, src: Path, path: list[int], joints: list[Joint]) -> list
                                    f"{names.get(kind, kind)} is not supported; valid on a chain's "
                                    "model: joint, connect, weld and tendon constraints that leave "
                                    "the chain free" + fix)
-        ignored.append(label)
+        ignored += 1
     return ignored
 
 
@@ -471,7 +474,7 @@ def chain_from_mjcf(path: Path, name: str, base: str | None = None, tip: str | N
              "the chain frozen at qpos0")]
     if springs:
         info.append(("ignored", f"joint springs (stiffness) of {', '.join(springs)}"))
-    constraints = len(_constraints(model, src, path_bodies, joints))
+    constraints = _constraints(model, src, path_bodies, joints)
     if constraints or model.ntendon:   # counts only: their names stay out of generated files
         info.append(("ignored", ", ".join(
             ([f"{constraints} equality constraint(s) off the chain"] if constraints else [])
